@@ -1,0 +1,1 @@
+"""The world: devices, tasks and metrics, presets, hand models, the world step."""

@@ -1,0 +1,42 @@
+"""What the world needs from a guided device (point tool, five-bar linkage)."""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+Vec2 = tuple[float, float]
+Mat2 = tuple[tuple[float, float], tuple[float, float]]
+
+
+class Device(Protocol):
+    """A pymunk plant sampled every T seconds.
+
+    Cartesian devices (the point tool) take a robot force f at the tool and
+    return None from `jacobian`. Linkages take joint torques tau at their
+    actuators and return the 2x2 actuated-joint Jacobian (tool velocity =
+    J joint velocity) at the measured configuration.
+    """
+
+    T: float  # sample interval, s
+    name: str  # "A" (five-bar) or "B" (point tool)
+
+    def reset(self, p: Vec2) -> None:
+        """Put the tool at rest at p (m)."""
+
+    def measured_position(self) -> Vec2:
+        """Tool position as the encoders read it (m), quantized if configured."""
+
+    def position(self) -> Vec2:
+        """True tool position (m)."""
+
+    def velocity(self) -> Vec2:
+        """True tool velocity (m/s)."""
+
+    def jacobian(self) -> Mat2 | None:
+        """Actuated-joint Jacobian at the measured configuration, or None."""
+
+    def step(self, fx: float, fy: float, hx: float, hy: float, tau: Vec2 | None) -> None:
+        """Apply robot force f (or joint torques tau) and human force h; advance T."""
+
+    def segments(self) -> list[tuple[Vec2, Vec2]]:
+        """Line segments to draw (links); empty for a point tool."""

@@ -1,0 +1,55 @@
+"""The paper's measures, as pure functions of sampled arrays (SI units).
+
+Positioning: T_reach (s), the time from the start beep until the tool has
+stayed within the tolerance of the target for the dwell time (the dwell is
+part of T_reach), and the path length D = integral over [0, T_reach] of
+|p'| dt, as the sum of |p(k) - p(k-1)| over the trial's samples.
+Tracking: mean log error L = 1/(t1 - t0) integral over [t0, t1] of
+log10 |p - p_d| dt (p in m), as the mean over the samples in [t0, t1].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# Errors below this are counted as this (m): log10(0) would be -inf, and no
+# encoder resolves less.
+ERROR_FLOOR = 1e-6
+
+
+def path_length(p: np.ndarray) -> float:
+    """Sum of segment lengths of an (n, 2) path, m."""
+    p = np.asarray(p, dtype=float)
+    if len(p) < 2:
+        return 0.0
+    return float(np.hypot(*np.diff(p, axis=0).T).sum())
+
+
+def reach_index(
+    t: np.ndarray, p: np.ndarray, target, tolerance: float, dwell: float, T: float
+) -> int | None:
+    """Index of the sample at which the tool has been within `tolerance` of
+    `target` for `dwell` seconds (counted in samples of T), or None."""
+    inside = np.hypot(*(np.asarray(p, float) - np.asarray(target, float)).T) <= tolerance
+    need = dwell_samples(dwell, T)
+    run = 0
+    for i, ok in enumerate(inside):
+        run = run + 1 if ok else 0
+        if run > need:
+            return i
+    return None
+
+
+def dwell_samples(dwell: float, T: float) -> int:
+    """The number of sample intervals that make up the dwell time."""
+    return int(round(dwell / T))
+
+
+def mean_log_error(t: np.ndarray, p: np.ndarray, p_d: np.ndarray, t0: float, t1: float) -> float:
+    """L over [t0, t1] (t relative to the start of the moving dot)."""
+    t = np.asarray(t, float)
+    sel = (t >= t0 - 1e-12) & (t <= t1 + 1e-12)
+    if not sel.any():
+        raise ValueError(f"no samples in [{t0}, {t1}] s")
+    err = np.hypot(*(np.asarray(p, float)[sel] - np.asarray(p_d, float)[sel]).T)
+    return float(np.log10(np.maximum(err, ERROR_FLOOR)).mean())

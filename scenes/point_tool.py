@@ -1,0 +1,105 @@
+"""Device B of the paper (Experiments III, IV) as a pymunk point tool, top-down.
+
+The lightweight stylus is modelled as one body of mass m (the stylus tip plus
+the grasping hand and fingers: 0.2 kg by default; a PHANTOM Omni's effective
+tip mass is ~45 g and a firmly gripping hand adds one to a few hundred
+grams), no gravity (the x-y plane is horizontal; z is held by the device),
+Coulomb friction F_c as a PivotJoint to the static body with `max_bias = 0`
+and `max_force = F_c` (a velocity-only constraint: it resists any sliding up
+to F_c and never pulls the tool back to the anchor), and optional viscous
+damping c. The position is read like an encoder: rounded to multiples of
+`quantization` (0 = exact), which makes backward-difference velocities noisy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import pymunk
+
+from controllers._common import check
+
+
+@dataclass(frozen=True)
+class PointToolConfig:
+    mass: float = 0.2  # tool + gripping hand, kg
+    friction: float = 0.05  # Coulomb friction force, N
+    damping: float = 0.0  # viscous damping, N s/m
+    quantization: float = 0.0  # encoder resolution, m (0 = exact reading)
+    T: float = 1.0 / 1600.0  # sample interval, s
+
+    def __post_init__(self) -> None:
+        for name, unit, positive in (
+            ("mass", "kg", True),
+            ("friction", "N", False),
+            ("damping", "N s/m", False),
+            ("quantization", "m", False),
+            ("T", "s", True),
+        ):
+            object.__setattr__(
+                self, name, check(name, getattr(self, name), unit, positive=positive)
+            )
+
+
+def quantize(x: float, q: float) -> float:
+    """Encoder reading of x with resolution q (q = 0: exact)."""
+    return x if q == 0.0 else q * math.floor(x / q + 0.5)
+
+
+class PointTool:
+    """A pymunk body pushed by robot force f and human force h (Device protocol)."""
+
+    name = "B"
+
+    def __init__(self, config: PointToolConfig | None = None) -> None:
+        self.config = c = config or PointToolConfig()
+        self.T = c.T
+        self._q = c.quantization
+        self._c = c.damping
+        self.space = pymunk.Space()
+        self.space.iterations = 10
+        self.body = pymunk.Body(c.mass, math.inf)
+        self.space.add(self.body)
+        if c.friction > 0.0:
+            joint = pymunk.PivotJoint(self.space.static_body, self.body, (0.0, 0.0), (0.0, 0.0))
+            joint.max_bias = 0.0  # no position correction: pure velocity friction
+            joint.max_force = c.friction
+            self.space.add(joint)
+        self.reset((0.0, 0.0))
+
+    def reset(self, p: tuple[float, float]) -> None:
+        self.body.position = (float(p[0]), float(p[1]))
+        self.body.velocity = (0.0, 0.0)
+        self.space.reindex_shapes_for_body(self.body)
+
+    def measured_position(self) -> tuple[float, float]:
+        x, y = self.body.position
+        q = self._q
+        if q == 0.0:
+            return x, y
+        return quantize(x, q), quantize(y, q)
+
+    def position(self) -> tuple[float, float]:
+        x, y = self.body.position
+        return x, y
+
+    def velocity(self) -> tuple[float, float]:
+        vx, vy = self.body.velocity
+        return vx, vy
+
+    def jacobian(self) -> None:
+        return None
+
+    def step(self, fx: float, fy: float, hx: float, hy: float, tau=None) -> None:
+        b = self.body
+        c = self._c
+        if c:
+            vx, vy = b.velocity
+            b.force = (fx + hx - c * vx, fy + hy - c * vy)
+        else:
+            b.force = (fx + hx, fy + hy)
+        self.space.step(self.T)
+
+    def segments(self) -> list:
+        return []
