@@ -69,18 +69,16 @@ def hand_step(
     """Advance the hand one sample T; returns (state, h_x, h_y) in N."""
     if not s.gripping:
         return HandState(False, px, py, vx, vy, s.rx, s.ry), 0.0, 0.0
+    _, x, y, hvx, hvy, rx, ry = s
     w = 1.0 / p.smoothing
-    ax = w * w * (s.rx - s.x) - 2.0 * w * s.vx
-    ay = w * w * (s.ry - s.y) - 2.0 * w * s.vy
-    hvx = s.vx + ax * T
-    hvy = s.vy + ay * T
-    hx_ = s.x + hvx * T
-    hy_ = s.y + hvy * T
+    ww, w2 = w * w * T, 2.0 * w * T
+    hvx += ww * (rx - x) - w2 * hvx
+    hvy += ww * (ry - y) - w2 * hvy
+    x += hvx * T
+    y += hvy * T
     k, b = p.stiffness, p.damping
-    hx, hy, _ = clip_norm(
-        k * (hx_ - px) + b * (hvx - vx), k * (hy_ - py) + b * (hvy - vy), p.force_cap
-    )
-    return HandState(True, hx_, hy_, hvx, hvy, s.rx, s.ry), hx, hy
+    hx, hy, _ = clip_norm(k * (x - px) + b * (hvx - vx), k * (y - py) + b * (hvy - vy), p.force_cap)
+    return HandState(True, x, y, hvx, hvy, rx, ry), hx, hy
 
 
 class Hand:

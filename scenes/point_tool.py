@@ -72,34 +72,35 @@ class PointTool:
         self.body.position = (float(p[0]), float(p[1]))
         self.body.velocity = (0.0, 0.0)
         self.space.reindex_shapes_for_body(self.body)
+        self._read()
+
+    def _read(self) -> None:
+        """Copy the body's state into floats once per step (pymunk reads cost ~0.5 us)."""
+        self._x, self._y = x, y = self.body.position
+        self._vx, self._vy = self.body.velocity
+        q = self._q
+        self._meas = (x, y) if q == 0.0 else (quantize(x, q), quantize(y, q))
 
     def measured_position(self) -> tuple[float, float]:
-        x, y = self.body.position
-        q = self._q
-        if q == 0.0:
-            return x, y
-        return quantize(x, q), quantize(y, q)
+        return self._meas
 
     def position(self) -> tuple[float, float]:
-        x, y = self.body.position
-        return x, y
+        return self._x, self._y
 
     def velocity(self) -> tuple[float, float]:
-        vx, vy = self.body.velocity
-        return vx, vy
+        return self._vx, self._vy
 
     def jacobian(self) -> None:
         return None
 
     def step(self, fx: float, fy: float, hx: float, hy: float, tau=None) -> None:
-        b = self.body
         c = self._c
         if c:
-            vx, vy = b.velocity
-            b.force = (fx + hx - c * vx, fy + hy - c * vy)
+            self.body.force = (fx + hx - c * self._vx, fy + hy - c * self._vy)
         else:
-            b.force = (fx + hx, fy + hy)
+            self.body.force = (fx + hx, fy + hy)
         self.space.step(self.T)
+        self._read()
 
     def segments(self) -> list:
         return []

@@ -95,17 +95,17 @@ class World:
         self._law, self._params = controller_for(setting)
         self._tl = setting.controller == "tl_psmc"
         self._linkage = self.device.jacobian() is not None
-        self.device.T = setting.T
+        self.device.T = self._T = setting.T
         self.state = ProxyState()
 
     @property
     def T(self) -> float:
-        return self.setting.T
+        return self._T
 
     @property
     def t(self) -> float:
         """World time of the next sample, s."""
-        return self._t0 + (self.k - self._k0) * self.setting.T
+        return self._t0 + (self.k - self._k0) * self._T
 
     @property
     def results(self) -> list[TrialResult]:
@@ -123,14 +123,14 @@ class World:
 
     # -- the step -----------------------------------------------------------
     def step(self) -> Sample:
-        t = self.t
-        dev = self.device
+        t = self._t0 + (self.k - self._k0) * self._T
+        dev, task, hand = self.device, self.task, self.hand
         if self.driver is not None:
             self.driver(self)
         px, py = dev.measured_position()
-        if self.task.update(t, (px, py)) == "start":
+        if task.update(t, (px, py)) == "start":
             self.state = ProxyState()  # guidance turns on at the start beep
-        pdx, pdy = self.task.desired(t)
+        pdx, pdy = task.desired(t)
         tau = None
         if self._tl:
             J = dev.jacobian()
@@ -145,9 +145,7 @@ class World:
                 tau = (a * fx + c * fy, b * fx + d * fy)  # tau = J^T f
         tx, ty = dev.position()
         vx, vy = dev.velocity()
-        self.hand.state, hx, hy = hand_step(
-            self.hand.params, self.hand.state, self.T, tx, ty, vx, vy
-        )
+        hand.state, hx, hy = hand_step(hand.params, hand.state, self._T, tx, ty, vx, vy)
         dev.step(fx, fy, hx, hy, tau)
         self.k += 1
         s = self.state

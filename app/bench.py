@@ -1,0 +1,91 @@
+"""`haptic-guide bench`: median cost per call of the hot paths, and the real-time factor.
+
+Each figure is the median over `--repeats` blocks of `--number` calls (us per
+call). Numbers, not pass/fail: these machines are shared and noisy, so
+compare figures taken in one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from collections.abc import Callable
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser("bench", help="print the median cost per call of controllers and world step")
+    p.add_argument("--json", action="store_true", help="print one JSON object of name -> number")
+    p.add_argument("--number", type=int, default=20000, help="calls per block (default 20000)")
+    p.add_argument("--repeats", type=int, default=7, help="blocks (default 7)")
+    return p
+
+
+def median_us(fn: Callable[[], object], number: int, repeats: int) -> float:
+    """Median over `repeats` blocks of the mean cost of one call, us."""
+    per_call = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            fn()
+        per_call.append((time.perf_counter() - t0) / number * 1e6)
+    return statistics.median(per_call)
+
+
+def cases() -> dict[str, Callable[[], object]]:
+    """name -> a zero-argument call to time."""
+    from controllers import (
+        PSMC,
+        PDParams,
+        ProxyState,
+        PSMCParams,
+        SaturatedPD,
+        TorqueLimitedParams,
+        TorqueLimitedPSMC,
+        pd_step,
+        psmc_step,
+        torque_limited_step,
+    )
+    from scenes.scripted import ScriptedHand
+    from scenes.world import make_world
+
+    T = 1 / 1600
+    s = ProxyState(1e-4, -2e-4, 0.01, 0.02, 0.05, 0.05, True)
+    psmc = PSMCParams(K=800.0, B=0.0, H=0.1, F=1.0, T=T)
+    pd = PDParams(K=800.0, H=0.1, F=1.0, T=T)
+    tl = TorqueLimitedParams(K=60000.0, B=210.0, H=0.1, F_tau=7.0, T=1e-3)
+    J = ((0.2, -0.05), (0.1, 0.25))
+    c_psmc = PSMC(K=800.0, B=0.0, H=0.1, F=1.0, T=T)
+    c_pd = SaturatedPD(K=800.0, H=0.1, F=1.0, T=T)
+    c_tl = TorqueLimitedPSMC(K=60000.0, B=210.0, H=0.1, F_tau=7.0, T=1e-3)
+    pd_, p_ = [0.05, 0.05], [0.011, 0.021]
+    world = make_world("III", "C2")  # as in a browser session: hand gripping, pointer still
+    world.hand.grab((0.02, 0.05))
+    world.start_trial(0)
+    scripted = make_world("III", "C2", driver=ScriptedHand())
+    scripted.start_trial(0)
+    return {
+        "psmc_step_us": lambda: psmc_step(psmc, s, 0.05, 0.05, 0.011, 0.021),
+        "pd_step_us": lambda: pd_step(pd, s, 0.05, 0.05, 0.011, 0.021),
+        "tl_psmc_step_us": lambda: torque_limited_step(tl, s, 0.05, 0.05, 0.011, 0.021, J),
+        "PSMC.step_us": lambda: c_psmc.step(pd_, p_),
+        "SaturatedPD.step_us": lambda: c_pd.step(pd_, p_),
+        "TorqueLimitedPSMC.step_us": lambda: c_tl.step(pd_, p_, J),
+        "world_step_point_tool_psmc_us": world.step,
+        "world_step_scripted_hand_us": scripted.step,
+    }
+
+
+def run(args) -> int:
+    if args.number < 1 or args.repeats < 1:
+        raise ValueError("--number and --repeats must be >= 1")
+    out = {name: median_us(fn, args.number, args.repeats) for name, fn in cases().items()}
+    T = 1 / 1600
+    out["real_time_factor_point_tool_T_1600Hz"] = T * 1e6 / out["world_step_point_tool_psmc_us"]
+    if args.json:
+        print(json.dumps({k: round(v, 4) for k, v in out.items()}))
+    else:
+        for name, value in out.items():
+            print(f"{name:40s} {value:10.3f}")
+    return 0

@@ -1,0 +1,52 @@
+"""`haptic-guide` (also `python -m app`): one subcommand per module of app/.
+
+Each subcommand module exposes `add_parser(subparsers)` and `run(args) -> int`
+and keeps heavy imports (viser, rerun) inside `run`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# subcommand -> module under app/
+COMMANDS = {
+    "serve": "app.serve",
+    "simulate": "app.simulate",
+    "experiment": "app.experiment",
+    "review": "app.review",
+    "bench": "app.bench",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="haptic-guide",
+        description="Low-force robotic guidance lab: PSMC that is stiff and appropriately slow.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for module in COMMANDS.values():
+        try:
+            mod = importlib.import_module(module)
+        except ModuleNotFoundError as exc:
+            if exc.name != module:
+                raise
+            continue  # not built yet
+        mod.add_parser(sub).set_defaults(_run=mod.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args._run(args) or 0)
+    except ValueError as exc:  # bad input at the boundary: one clear line, no traceback
+        print(f"haptic-guide {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

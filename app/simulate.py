@@ -1,0 +1,51 @@
+"""`haptic-guide simulate`: one headless trial with the scripted hand; prints its metrics."""
+
+from __future__ import annotations
+
+import argparse
+
+from scenes.presets import EXPERIMENTS, SETTING_NAMES
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser("simulate", help="run trials headless with a scripted hand, print metrics")
+    p.add_argument("--experiment", choices=tuple(EXPERIMENTS), default="III")
+    p.add_argument("--setting", choices=SETTING_NAMES, default="C2")
+    p.add_argument("--target", type=int, default=None, help="target index 0-2 (positioning)")
+    p.add_argument("--trials", type=int, default=1, help="number of trials (default 1)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--record", metavar="PATH.rrd", default=None, help="write the run to .rrd")
+    return p
+
+
+def run(args) -> int:
+    from scenes.scripted import ScriptedHand, run_trial
+    from scenes.world import make_world
+
+    if args.trials < 1:
+        raise ValueError(f"--trials must be >= 1, got {args.trials}")
+    world = make_world(args.experiment, args.setting, seed=args.seed, driver=ScriptedHand())
+    recorder = _recorder(args, world)
+    print(f"experiment {args.experiment}, setting {args.setting}: {world.setting.as_dict()}")
+    try:
+        for i in range(args.trials):
+            result, samples = run_trial(world, args.target)
+            if recorder is not None:
+                recorder.log_samples(samples)
+                recorder.log_trial(result)
+            metrics = "  ".join(f"{k} = {v:.4f}" for k, v in result.metrics().items())
+            target = "" if result.target is None else f" target {result.target}"
+            print(f"trial {i + 1}{target}: {metrics}")
+    finally:
+        if recorder is not None:
+            recorder.close()
+            print(f"recorded to {args.record}")
+    return 0
+
+
+def _recorder(args, world):
+    if args.record is None:
+        return None
+    from app.telemetry import recorder_for_world
+
+    return recorder_for_world(world, path=args.record, scene=f"experiment {args.experiment}")

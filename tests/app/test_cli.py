@@ -1,0 +1,50 @@
+"""The headless commands, run as a user runs them."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+
+def _run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "app", *args], capture_output=True, text=True, timeout=300
+    )
+
+
+def test_simulate_prints_metrics():
+    r = _run("simulate", "--experiment", "III", "--setting", "C2", "--target", "0")
+    assert r.returncode == 0, r.stderr
+    line = [x for x in r.stdout.splitlines() if x.startswith("trial 1")][0]
+    T = float(line.split("T = ")[1].split()[0])
+    D = float(line.split("D = ")[1].split()[0])
+    assert 0.5 < T < 5 and 0.099 < D < 0.15
+
+
+def test_simulate_tracking_prints_L():
+    r = _run("simulate", "--experiment", "IV", "--setting", "C1")
+    assert r.returncode == 0, r.stderr
+    assert "L = -" in r.stdout
+
+
+def test_simulate_rejects_bad_flags_clearly():
+    r = _run("simulate", "--setting", "C9")
+    assert r.returncode == 2 and "invalid choice: 'C9'" in r.stderr
+    r = _run("simulate", "--trials", "0")
+    assert r.returncode == 2 and "--trials must be >= 1" in r.stderr
+    r = _run("simulate", "--target", "5")
+    assert r.returncode == 2 and "target must be 0..2" in r.stderr
+
+
+def test_bench_json_is_one_object_of_numbers():
+    r = _run("bench", "--json", "--number", "200", "--repeats", "2")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert {
+        "psmc_step_us",
+        "pd_step_us",
+        "tl_psmc_step_us",
+        "world_step_point_tool_psmc_us",
+    } <= set(out)
+    assert all(isinstance(v, (int, float)) and v > 0 for v in out.values())

@@ -1,0 +1,168 @@
+"""The world step: whole headless trials, determinism, settings, hand model."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from scenes.hand import Hand, HandParams, hand_step
+from scenes.presets import EXPERIMENTS, SETTING_NAMES, Setting, get_setting
+from scenes.sample import FIELDS, Sample, samples_to_array
+from scenes.scripted import ScriptedHand, run_trial
+from scenes.world import make_world
+
+
+def test_same_seed_same_samples():
+    runs = []
+    for _ in range(2):
+        w = make_world("III", "C2", seed=7, driver=ScriptedHand())
+        samples = []
+        for _ in range(3):
+            samples += run_trial(w)[1]
+        runs.append((samples, [r.target for r in w.results]))
+    assert runs[0] == runs[1]
+    assert len(set(runs[0][1])) == 3  # three targets, random order
+
+
+def test_different_seed_changes_target_order():
+    orders = set()
+    for seed in range(6):
+        w = make_world("III", "C2", seed=seed)
+        orders.add(tuple(w.task.next_target() for _ in range(3)))
+    assert len(orders) > 1
+
+
+@pytest.mark.parametrize("setting", SETTING_NAMES)
+def test_scripted_reach_completes_in_every_setting(setting):
+    w = make_world("III", setting, driver=ScriptedHand())
+    result, samples = run_trial(w, target=1)
+    assert result.setting == setting and result.target == 1
+    assert 0.5 < result.T < 5.0
+    assert 0.099 < result.D < 0.15
+    last = samples[-1]
+    gx, gy = EXPERIMENTS["III"].geometry.targets[1]
+    assert math.hypot(last.px - gx, last.py - gy) <= 0.001
+
+
+def test_sample_fields_are_consistent():
+    w = make_world("III", "C2", driver=ScriptedHand())
+    _, samples = run_trial(w, target=0)
+    F = w.setting.F
+    for s in samples:
+        assert isinstance(s, Sample)
+        assert (s.psx - s.px, s.psy - s.py) == pytest.approx((s.ex, s.ey), abs=1e-15)
+        assert math.hypot(s.fx, s.fy) <= F * (1 + 1e-12)
+        assert s.saturated in (0.0, 1.0)
+        assert s.tau is None
+    arr = samples_to_array(samples)
+    assert arr.shape == (len(samples), len(FIELDS))
+    assert any(s.saturated for s in samples)
+    assert samples[1].t - samples[0].t == pytest.approx(w.T)
+
+
+def test_guidance_pulls_a_released_tool_to_the_target():
+    w = make_world("III", "C2")  # nobody holds the tool
+    w.start_trial(target=2)
+    samples = w.run(int(6 / w.T))
+    # the robot alone (1 N on 0.2 kg, friction 0.05 N) gets it there and the trial ends
+    assert [r.target for r in w.results] == [2]
+    assert w.task.phase == "idle"
+    assert max(abs(s.hx) + abs(s.hy) for s in samples) == 0.0
+
+
+def test_no_guidance_leaves_a_released_tool_at_home():
+    w = make_world("III", "C0")
+    w.start_trial(target=0)
+    samples = w.run(int(5 / w.T))
+    assert all(s.fx == 0.0 and s.fy == 0.0 for s in samples)
+    assert samples[-1].p == w.task.home
+
+
+def test_set_setting_validates_and_keeps_the_world_on_error():
+    w = make_world("III", "C2")
+    w.run(100)
+    before = w.setting
+    with pytest.raises(ValueError, match="K must be"):
+        w.set_setting(before.with_(K=-5.0))
+    with pytest.raises(ValueError, match="linkage"):
+        w.set_setting(Setting("x", "tl_psmc", F_tau=7.0))
+    assert w.setting is before
+    w.set_setting(get_setting("B", "C3"))
+    assert w.setting.H == 0.01
+    t = w.t
+    w.set_setting(w.setting.with_(T=1e-3))
+    assert w.t == pytest.approx(t) and w.device.T == 1e-3
+    w.step()
+    assert w.t == pytest.approx(t + 1e-3)
+
+
+def test_tracking_trial_runs_two_laps():
+    w = make_world("IV", "C2", driver=ScriptedHand())
+    result, samples = run_trial(w)
+    assert result.kind == "tracking"
+    track = [s for s in samples if s.t >= result.t_start]
+    assert (track[-1].t - track[0].t) == pytest.approx(3.2, abs=2 * w.T)
+    assert -3.5 < result.L < -0.5
+
+
+def test_free_play_target_moves():
+    w = make_world("III", "C2", task="free")
+    w.task.set_target(0.03, -0.02)
+    w.run(int(3 / w.T))
+    x, y = w.device.position()
+    assert math.hypot(x - 0.03, y + 0.02) < 0.002
+    with pytest.raises(ValueError, match="free play has no trials"):
+        w.start_trial()
+    with pytest.raises(ValueError, match="finite"):
+        w.task.set_target(math.nan, 0.0)
+
+
+# -- hand model -----------------------------------------------------------------
+
+
+def _drag(hand_params, steps_per_update=80, updates=10, T=1 / 1600):
+    """A tool held still at 0 while the pointer jumps 5 mm every 50 ms (20 Hz)."""
+    h = Hand(hand_params)
+    h.reset((0.0, 0.0))
+    h.grab()
+    forces = []
+    for i in range(updates):
+        h.set_target(0.005 * (i + 1), 0.0)
+        for _ in range(steps_per_update):
+            h.state, hx, hy = hand_step(h.params, h.state, T, 0.0, 0.0, 0.0, 0.0)
+            forces.append((hx, hy))
+    return h, forces
+
+
+def test_hand_force_is_continuous_between_pointer_updates():
+    _, forces = _drag(HandParams(force_cap=1e9))
+    xs = [f[0] for f in forces]
+    biggest_jump = max(abs(b - a) for a, b in zip(xs, xs[1:], strict=False))
+    # a direct spring on the pointer would jump by k * 5 mm = 1.5 N at each update
+    assert biggest_jump < 0.05 * 300.0 * 0.005
+    assert xs[-1] > 0.5
+
+
+def test_hand_force_is_capped():
+    _, forces = _drag(HandParams(force_cap=2.0), updates=40)
+    assert max(math.hypot(*f) for f in forces) == pytest.approx(2.0)
+
+
+def test_release_gives_zero_force_and_regrab_has_no_jump():
+    h, _ = _drag(HandParams())
+    h.release()
+    h.state, hx, hy = hand_step(h.params, h.state, 1 / 1600, 0.01, 0.0, 0.0, 0.0)
+    assert (hx, hy) == (0.0, 0.0)
+    h.grab()
+    h.state, hx, hy = hand_step(h.params, h.state, 1 / 1600, 0.01, 0.0, 0.0, 0.0)
+    assert abs(hx) < 1e-6  # the hand rode along with the tool while released
+
+
+def test_hand_rejects_non_finite_targets():
+    h = Hand()
+    h.grab()
+    with pytest.raises(ValueError, match="finite"):
+        h.set_target(math.inf, 0.0)
+    with pytest.raises(ValueError, match="force_cap must be"):
+        h.set_params(force_cap=-1.0)
