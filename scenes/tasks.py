@@ -200,6 +200,9 @@ class FreePlay(_Trials):
     def start_trial(self, t: float, target: int | None = None, label: str = "") -> None:
         raise ValueError("free play has no trials; choose the positioning or tracking task")
 
+    def abort(self) -> None:
+        pass  # nothing to abort: free play is always on
+
     def desired(self, t: float) -> tuple[float, float]:
         return self.targets[0]
 

@@ -166,3 +166,15 @@ def test_hand_rejects_non_finite_targets():
         h.set_target(math.inf, 0.0)
     with pytest.raises(ValueError, match="force_cap must be"):
         h.set_params(force_cap=-1.0)
+
+
+def test_reset_aborts_a_trial_and_keeps_free_play_free():
+    w = make_world("III", "C2", driver=ScriptedHand())
+    w.start_trial(0)
+    w.run(int(3.5 / w.T))
+    assert w.task.phase == "reach"
+    w.reset()
+    assert w.task.phase == "idle" and w.device.position() == w.task.home
+    f = make_world("III", "C2", task="free")
+    f.reset()
+    assert f.task.phase == "free"
