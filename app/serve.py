@@ -1,0 +1,265 @@
+"""`haptic-guide serve`: the interactive web demonstrator (Contract 2).
+
+    haptic-guide serve [--host 127.0.0.1] [--port 8080] [--scene NAME]
+                       [--setting C2] [--record PATH.rrd] [--rerun web|spawn|off]
+
+One viser server; every browser tab is a client with its own `Session` (a
+world stepped in real time on its own thread), its own scene and GUI
+(`app.ui.Page`) and a refresh thread that redraws the page at `REFRESH_HZ`.
+A tab that closes stops its threads and frees its world. An error in one
+tab's session or page is logged and shown in that tab only.
+
+`session_hooks` are called with every new `TabApp` (and `close_hooks` when it
+goes): the telemetry layer attaches its recorder there (`--record`,
+`--rerun`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # viser is imported when serving, not when the CLI parses arguments
+    import viser
+
+log = logging.getLogger(__name__)
+
+REFRESH_HZ = 30.0  # page redraws per second
+# --scene NAME -> (device, task)
+SCENES = {
+    "positioning": ("B", "positioning"),
+    "tracking": ("B", "tracking"),
+    "free": ("B", "free"),
+    "III": ("B", "positioning"),
+    "IV": ("B", "tracking"),
+    "I": ("A", "positioning"),
+    "II": ("A", "tracking"),
+}
+DEFAULT_SCENE = "positioning"
+
+
+class TabApp:
+    """One browser tab: session thread + page + refresh thread."""
+
+    def __init__(
+        self, client: viser.ClientHandle, device: str, task: str, setting: str, seed: int = 0
+    ) -> None:
+        from app.session import Session
+        from app.ui import Page, build_world, view_of
+
+        self.client = client
+        self.session = Session(
+            build_world(device, task, setting, seed),
+            view=view_of,
+            name=f"session-{client.client_id}",
+        )
+        self.page = Page(client, self.session)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(
+            target=self._refresh_loop, name=f"refresh-{client.client_id}", daemon=True
+        )
+        self.refresh_errors = 0
+
+    def start(self) -> TabApp:
+        self.session.start()
+        self._thread.start()
+        return self
+
+    def close(self) -> None:
+        self._stop.set()
+        self.page.close()
+        self.session.stop()
+        if self._thread.is_alive() and self._thread is not threading.current_thread():
+            self._thread.join(2.0)
+
+    def _refresh_loop(self) -> None:
+        period = 1.0 / REFRESH_HZ
+        next_t = time.perf_counter()
+        while not self._stop.is_set():
+            try:
+                self.page.refresh(self.session.snapshot(), time.perf_counter())
+            except Exception:  # one tab's page error never stops the others
+                self.refresh_errors += 1
+                if self.refresh_errors <= 3:
+                    log.exception("tab %s: refresh failed", self.client.client_id)
+            next_t += period
+            delay = next_t - time.perf_counter()
+            if delay < 0:
+                next_t = time.perf_counter()
+            else:
+                self._stop.wait(delay)
+
+
+class DemoServer:
+    """The viser server and its tabs. `stop()` closes everything."""
+
+    def __init__(
+        self,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        scene: str = DEFAULT_SCENE,
+        setting: str = "C2",
+        verbose: bool = True,
+    ) -> None:
+        import viser
+
+        from app.ui import (
+            CAMERA_FOV,
+            EXPERIMENT_OF,
+            build_world,
+            camera_height,
+            view_of,
+            workspace_frame,
+        )
+        from scenes.presets import get_setting
+
+        if scene not in SCENES:
+            raise ValueError(f"unknown scene {scene!r}; choose one of {tuple(SCENES)}")
+        self.device, self.task = SCENES[scene]
+        get_setting(self.device, setting, EXPERIMENT_OF[(self.device, self.task)])  # validate
+        self.setting = setting
+        self.tabs: dict[int, TabApp] = {}
+        self.session_hooks: list[Callable[[TabApp], None]] = []
+        self.close_hooks: list[Callable[[TabApp], None]] = []
+        self._lock = threading.Lock()
+        self.viser = viser.ViserServer(host=host, port=port, label="haptic-guide", verbose=verbose)
+        self.viser.scene.configure_environment_map(None)
+        (cx, cy), extent = workspace_frame(view_of(build_world(self.device, self.task, setting)))
+        cam = self.viser.initial_camera  # straight down on the first world of every tab
+        cam.up = (0.0, 1.0, 0.0)
+        cam.fov = CAMERA_FOV
+        cam.position = (cx, cy, camera_height(extent))
+        cam.look_at = (cx, cy, 0.0)
+        self.viser.on_client_connect(self._connect)
+        self.viser.on_client_disconnect(self._disconnect)
+
+    @property
+    def port(self) -> int:
+        return self.viser.get_port()
+
+    @property
+    def url(self) -> str:
+        host = self.viser.get_host()
+        return f"http://{'127.0.0.1' if host in ('0.0.0.0', '') else host}:{self.port}"
+
+    def _connect(self, client: viser.ClientHandle) -> None:
+        try:
+            tab = TabApp(client, self.device, self.task, self.setting)
+            with self._lock:
+                self.tabs[client.client_id] = tab
+            for hook in self.session_hooks:
+                hook(tab)
+            tab.start()
+        except Exception:
+            log.exception("tab %s: could not start a session", client.client_id)
+
+    def _disconnect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            tab = self.tabs.pop(client.client_id, None)
+        if tab is None:
+            return
+        for hook in self.close_hooks:
+            try:
+                hook(tab)
+            except Exception:
+                log.exception("tab %s: close hook failed", client.client_id)
+        tab.close()
+
+    def stop(self) -> None:
+        with self._lock:
+            tabs, self.tabs = list(self.tabs.values()), {}
+        for tab in tabs:
+            for hook in self.close_hooks:
+                try:
+                    hook(tab)
+                except Exception:
+                    log.exception("close hook failed")
+            tab.close()
+        self.viser.stop()
+
+
+# ----------------------------------------------------------------- the CLI
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Add `serve` to an argparse subparsers object; returns the parser."""
+    p = subparsers.add_parser(
+        "serve",
+        help="open the interactive guidance demonstrator in the browser",
+        description="Serve the web demonstrator: drag the guided tool, feel PSMC.",
+    )
+    p.add_argument("--host", default="127.0.0.1", help="bind address (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=8080, help="port (default 8080)")
+    p.add_argument(
+        "--scene",
+        default=DEFAULT_SCENE,
+        choices=tuple(SCENES),
+        help="starting task: positioning (Exp. III), tracking (Exp. IV), free; "
+        "or an experiment I-IV (default positioning)",
+    )
+    p.add_argument("--setting", default="C2", help="starting setting C0-C5 or PD (default C2)")
+    p.add_argument("--record", default=None, metavar="PATH.rrd", help="record to one .rrd")
+    p.add_argument(
+        "--rerun",
+        default="off",
+        choices=("web", "spawn", "off"),
+        help="live rerun viewer (default off)",
+    )
+    p.set_defaults(func=run)
+    return p
+
+
+def attach_telemetry(server: DemoServer, args: argparse.Namespace) -> Callable[[], None] | None:
+    """Hook for --record / --rerun (filled by the telemetry layer).
+
+    Should add to `server.session_hooks` / `server.close_hooks` and return a
+    function that flushes and closes the recording, or None.
+    """
+    if getattr(args, "record", None) or getattr(args, "rerun", "off") != "off":
+        log.warning("--record / --rerun are not wired yet; serving without telemetry")
+    return None
+
+
+def run(args: argparse.Namespace) -> int:
+    """Serve until Ctrl-C or SIGTERM. Returns the exit status."""
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        server = DemoServer(args.host, args.port, args.scene, args.setting, verbose=False)
+    except (ValueError, OSError) as exc:
+        print(f"haptic-guide serve: {exc}")
+        return 2
+    close_telemetry = attach_telemetry(server, args)
+    print(f"haptic-guide: open {server.url} in a browser (Ctrl-C to stop)", flush=True)
+    done = threading.Event()
+    previous = signal.signal(signal.SIGTERM, lambda *_: done.set())
+    try:
+        while not done.wait(0.5):
+            pass
+    except KeyboardInterrupt:
+        pass
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        server.stop()
+        if close_telemetry is not None:
+            close_telemetry()
+        print("haptic-guide: stopped", flush=True)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m app.serve` without the umbrella CLI."""
+    parser = argparse.ArgumentParser(prog="haptic-guide")
+    sub = parser.add_subparsers(dest="command", required=True)
+    add_parser(sub)
+    args = parser.parse_args(["serve", *(sys.argv[1:] if argv is None else argv)])
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

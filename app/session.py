@@ -1,0 +1,423 @@
+"""The real-time session runner: one thread steps one world against the wall clock.
+
+The pattern of MuJoCo's passive viewer (`_physics_loop`): a thread wakes every
+`batch_period` seconds, and under one lock it (1) applies the inputs queued by
+the UI since the last batch, (2) steps the world in fixed steps of T until sim
+time catches up with wall time, at most `max_catchup` seconds of sim time per
+batch, and (3) appends the new samples to a short history. Nothing else holds
+the lock, except `snapshot()`, which only copies. If the world falls further
+behind than `max_catchup` (a stall: the machine was busy, the process was
+suspended), the runner steps `max_catchup` and then re-syncs its clock origin
+instead of spiralling, and counts the stall. T is fixed, so the physics (and
+every sample) is the same at any speed: only *when* a batch runs depends on the
+wall clock, never what it computes.
+
+Only the session thread touches the world (pymunk spaces are not thread-safe):
+UI callbacks call `submit(fn)`, and `fn(world)` runs on the session thread at
+the start of the next batch. An exception inside a command fails its future;
+an exception while stepping is recorded in `stats.error`, the session pauses,
+and the thread keeps serving commands (so a reset can recover). Nothing here
+knows about viser or the world's internals: the world needs `step()`, `t` and
+`T`; `view(world)` extracts whatever the UI wants to copy.
+"""
+
+from __future__ import annotations
+
+import collections
+import logging
+import math
+import threading
+import time
+import traceback
+from collections.abc import Callable
+from concurrent.futures import Future
+from dataclasses import dataclass
+from typing import Any, Generic, Protocol, TypeVar
+
+import numpy as np
+
+from scenes.sample import FIELDS, Sample
+
+log = logging.getLogger(__name__)
+
+BATCH_PERIOD = 0.005  # wall time between batches, s
+MAX_CATCHUP = 0.1  # most sim time stepped in one batch before a re-sync, s
+HISTORY = 6.0  # sim time kept in the decimated history, s
+HISTORY_RATE = 200.0  # rows per second of sim time in the history, Hz
+LAG_WINDOW = 12000  # lag samples kept for percentiles (60 s at 200 Hz)
+RTF_WINDOW = 1.0  # wall time over which the real-time factor is averaged, s
+
+
+class SteppableWorld(Protocol):
+    T: float  # sample interval, s
+    t: float  # sim time, s
+
+    def step(self) -> Sample: ...
+
+
+W = TypeVar("W", bound=SteppableWorld)
+
+
+@dataclass(frozen=True)
+class SessionStats:
+    """Timing of a session. Times in s.
+
+    lag: wall time minus sim time just before the last batch (how stale the
+    state was when it was brought up to date); rtf: sim time / wall time over
+    the last second; stalls: re-syncs after falling behind by more than
+    `max_catchup`; error: the last stepping error (the session pauses), or None.
+    """
+
+    sim_time: float
+    lag: float
+    lag_max: float
+    rtf: float
+    stalls: int
+    steps: int
+    batches: int
+    paused: bool
+    error: str | None
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """A consistent copy of a session, taken under its lock.
+
+    sample: the latest sample (None before the first step); history: the last
+    `HISTORY` s of samples, decimated, as an (n, len(FIELDS)) array with
+    columns `scenes.sample.FIELDS`; view: what `view(world)` returned; seq:
+    the number of batches so far (a change means new data).
+    """
+
+    sample: Sample | None
+    history: np.ndarray
+    view: Any
+    stats: SessionStats
+    seq: int
+
+
+class Session(Generic[W]):
+    """Run `world` in real time on its own thread (call `start()`).
+
+    view: called under the lock with the world, returns a picklable/immutable
+    summary for the UI (default: None). clock/sleep: injectable for tests.
+    """
+
+    def __init__(
+        self,
+        world: W,
+        *,
+        view: Callable[[W], Any] | None = None,
+        batch_period: float = BATCH_PERIOD,
+        max_catchup: float = MAX_CATCHUP,
+        history: float = HISTORY,
+        clock: Callable[[], float] = time.perf_counter,
+        sleep: Callable[[float], None] = time.sleep,
+        name: str = "session",
+    ) -> None:
+        if not (batch_period > 0 and math.isfinite(batch_period)):
+            raise ValueError(f"batch_period must be > 0 s, got {batch_period!r}")
+        if not (max_catchup > 0 and math.isfinite(max_catchup)):
+            raise ValueError(f"max_catchup must be > 0 s, got {max_catchup!r}")
+        self.name = name
+        self._world = world
+        self._view = view or (lambda w: None)
+        self._batch_period = batch_period
+        self._max_catchup = max_catchup
+        self._history_s = history
+        self._clock = clock
+        self._sleep = sleep
+
+        self._lock = threading.Lock()
+        self._commands: collections.deque[tuple[Callable[[W], Any], Future]] = collections.deque()
+        self._listeners: list[Callable[[list[Sample]], None]] = []
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+
+        self._paused = False
+        self._error: str | None = None
+        self._stalls = 0
+        self._steps = 0
+        self._batches = 0
+        self._last: Sample | None = None
+        self._lags = np.zeros(LAG_WINDOW)
+        self._n_lags = 0
+        self._lag = 0.0
+        self._lag_max = 0.0
+        self._rtf_marks: collections.deque[tuple[float, float]] = collections.deque()
+        self._origin_wall: float | None = None
+        self._origin_sim = 0.0
+        self._origin_T = world.T
+        self._reset_history()
+
+    # ----------------------------------------------------------- lifecycle
+
+    def start(self) -> Session[W]:
+        """Start the session thread (idempotent). Returns self."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._loop, name=self.name, daemon=True)
+            self._thread.start()
+        return self
+
+    def stop(self, timeout: float = 2.0) -> None:
+        """Stop the thread; pending commands fail with RuntimeError."""
+        self._stop.set()
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout)
+        with self._lock:
+            while self._commands:
+                _, fut = self._commands.popleft()
+                if not fut.done():
+                    fut.set_exception(RuntimeError(f"{self.name} stopped"))
+
+    @property
+    def running(self) -> bool:
+        return self._thread is not None and self._thread.is_alive() and not self._stop.is_set()
+
+    def __enter__(self) -> Session[W]:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    # ----------------------------------------------------------- inputs
+
+    def submit(self, fn: Callable[[W], Any]) -> Future:
+        """Queue `fn(world)` to run on the session thread before the next batch.
+
+        Returns a Future with its result or exception. Commands run in order.
+        """
+        fut: Future = Future()
+        if self._stop.is_set():
+            fut.set_exception(RuntimeError(f"{self.name} stopped"))
+            return fut
+        self._commands.append((fn, fut))
+        return fut
+
+    def call(self, fn: Callable[[W], Any], timeout: float = 2.0) -> Any:
+        """`submit(fn)` and wait for its result (raises what fn raised).
+
+        If the thread is not running, runs fn directly under the lock.
+        Never call this from the session thread or with the lock held.
+        """
+        if not self.running:
+            with self._lock:
+                self._apply_commands()
+                return fn(self._world)
+        return self.submit(fn).result(timeout)
+
+    def replace_world(self, world: W) -> None:
+        """Swap in a new world (from a command or a test); clears the history."""
+        self._world = world
+        self._last = None
+        self._error = None
+        self._reset_history()
+        self._origin_wall = None
+
+    def pause(self, paused: bool = True) -> None:
+        """Stop stepping (commands still run); resuming re-syncs the clock."""
+        self._paused = bool(paused)
+
+    @property
+    def paused(self) -> bool:
+        return self._paused
+
+    def clear_error(self) -> None:
+        """Forget the last stepping error (the session stays paused)."""
+        self._error = None
+
+    def add_listener(self, fn: Callable[[list[Sample]], None]) -> None:
+        """Call `fn(samples)` on the session thread after each batch, outside the lock.
+
+        For telemetry: keep it cheap (buffer and flush elsewhere). Exceptions
+        are logged and do not stop the session.
+        """
+        self._listeners.append(fn)
+
+    def remove_listener(self, fn: Callable[[list[Sample]], None]) -> None:
+        if fn in self._listeners:
+            self._listeners.remove(fn)
+
+    # ----------------------------------------------------------- outputs
+
+    def snapshot(self) -> Snapshot:
+        """A consistent copy of the latest state (lock held only to copy)."""
+        with self._lock:
+            n = self._hist_n
+            if n < len(self._hist):
+                hist = self._hist[:n].copy()
+            else:
+                i = self._hist_i
+                hist = np.concatenate((self._hist[i:], self._hist[:i]))
+            try:
+                view = self._view(self._world)
+            except Exception as exc:  # a broken view must not break the session
+                view = None
+                log.debug("%s: view failed: %r", self.name, exc)
+            return Snapshot(self._last, hist, view, self._stats_locked(), self._batches)
+
+    @property
+    def stats(self) -> SessionStats:
+        with self._lock:
+            return self._stats_locked()
+
+    def lag_percentile(self, q: float) -> float:
+        """Percentile q (0-100) of the lags of the last LAG_WINDOW batches, s."""
+        with self._lock:
+            n = min(self._n_lags, LAG_WINDOW)
+            if n == 0:
+                return 0.0
+            return float(np.percentile(self._lags[:n], q))
+
+    def lags(self) -> np.ndarray:
+        """The lags of the last LAG_WINDOW batches (unordered), s."""
+        with self._lock:
+            return self._lags[: min(self._n_lags, LAG_WINDOW)].copy()
+
+    # ----------------------------------------------------------- the batch
+
+    def advance(self, now: float | None = None) -> list[Sample]:
+        """Run one batch as of wall time `now` (default: the clock). Returns the samples.
+
+        The session thread calls this; tests and benchmarks may call it
+        directly on a session that was not started.
+        """
+        if now is None:
+            now = self._clock()
+        with self._lock:
+            self._apply_commands()
+            samples = self._step_locked(now)
+        for fn in list(self._listeners):
+            try:
+                fn(samples)
+            except Exception:
+                log.exception("%s: listener %r failed", self.name, fn)
+        return samples
+
+    def _apply_commands(self) -> None:
+        while self._commands:
+            fn, fut = self._commands.popleft()
+            if not fut.set_running_or_notify_cancel():
+                continue
+            try:
+                fut.set_result(fn(self._world))
+            except BaseException as exc:  # reported to the caller, never fatal here
+                fut.set_exception(exc)
+
+    def _resync(self, now: float) -> None:
+        self._origin_wall = now
+        self._origin_sim = self._world.t
+        self._origin_T = self._world.T
+
+    def _step_locked(self, now: float) -> list[Sample]:
+        world = self._world
+        if (
+            self._origin_wall is None
+            or self._paused
+            or self._error is not None
+            or self._origin_T != world.T
+        ):
+            self._resync(now)
+            self._rtf_marks.clear()
+            return []
+        T = world.T
+        behind = (now - self._origin_wall) - (world.t - self._origin_sim)
+        n = int(math.floor(behind / T + 1e-9))
+        max_n = max(1, int(self._max_catchup / T))
+        stalled = n > max_n
+        if stalled:
+            n = max_n
+        samples: list[Sample] = []
+        try:
+            for _ in range(max(n, 0)):
+                samples.append(world.step())
+        except Exception as exc:
+            self._error = f"{type(exc).__name__}: {exc}"
+            self._paused = True
+            log.warning("%s: step failed, paused:\n%s", self.name, traceback.format_exc())
+        self._steps += len(samples)
+        self._batches += 1
+        self._record_lag(max(behind, 0.0))
+        if stalled:
+            self._stalls += 1
+            self._resync(now)
+        if samples:
+            self._last = samples[-1]
+            self._append_history(samples)
+        self._rtf_marks.append((now, world.t))
+        while len(self._rtf_marks) > 2 and now - self._rtf_marks[0][0] > RTF_WINDOW:
+            self._rtf_marks.popleft()
+        return samples
+
+    def _record_lag(self, lag: float) -> None:
+        self._lag = lag
+        self._lag_max = max(self._lag_max, lag)
+        self._lags[self._n_lags % LAG_WINDOW] = lag
+        self._n_lags += 1
+
+    def _stats_locked(self) -> SessionStats:
+        rtf = 0.0
+        if len(self._rtf_marks) >= 2:
+            (w0, s0), (w1, s1) = self._rtf_marks[0], self._rtf_marks[-1]
+            if w1 > w0:
+                rtf = (s1 - s0) / (w1 - w0)
+        return SessionStats(
+            sim_time=self._world.t,
+            lag=self._lag,
+            lag_max=self._lag_max,
+            rtf=rtf,
+            stalls=self._stalls,
+            steps=self._steps,
+            batches=self._batches,
+            paused=self._paused,
+            error=self._error,
+        )
+
+    # ----------------------------------------------------------- history
+
+    def _reset_history(self) -> None:
+        T = self._hist_T = self._world.T
+        self._decim = max(1, round(1.0 / (HISTORY_RATE * T)))
+        rows = max(2, int(self._history_s / (T * self._decim)))
+        self._hist = np.full((rows, len(FIELDS)), np.nan)
+        self._hist_i = 0  # next row to write
+        self._hist_n = 0  # rows written, capped at len(hist)
+        self._decim_phase = 0
+
+    def _append_history(self, samples: list[Sample]) -> None:
+        if self._hist_T != self._world.T:
+            self._reset_history()
+        start = (-self._decim_phase) % self._decim
+        picked = samples[start :: self._decim]
+        self._decim_phase = (self._decim_phase + len(samples)) % self._decim
+        if not picked:
+            return
+        rows = np.asarray(picked, dtype=np.float64)
+        size = len(self._hist)
+        if len(rows) >= size:
+            rows = rows[-size:]
+        k = len(rows)
+        i = self._hist_i
+        first = min(k, size - i)
+        self._hist[i : i + first] = rows[:first]
+        if k > first:
+            self._hist[: k - first] = rows[first:]
+        self._hist_i = (i + k) % size
+        self._hist_n = min(size, self._hist_n + k)
+
+    # ----------------------------------------------------------- the thread
+
+    def _loop(self) -> None:
+        next_t = self._clock()
+        while not self._stop.is_set():
+            try:
+                self.advance()
+            except Exception:  # never let the thread die: log, pause, go on
+                log.exception("%s: batch failed", self.name)
+                self._paused = True
+            next_t += self._batch_period
+            now = self._clock()
+            if next_t < now:  # behind schedule: do not try to make up batches
+                next_t = now
+            else:
+                self._sleep(next_t - now)
