@@ -447,7 +447,8 @@ class Page:
 
     def _build_panel(self) -> None:
         gui = self.client.gui
-        gui.configure_theme(control_layout="fixed", control_width="medium", show_logo=False)
+        gui.configure_theme(control_width="medium", show_logo=False)
+        gui.main_panel.dock_right()  # beside the workspace, not over it
         self.gui_message = gui.add_markdown("", visible=False)
         self.gui_status = gui.add_markdown("starting...")
 
