@@ -1,0 +1,153 @@
+"""`haptic-guide review PATH.rrd`: open a recorded session with the teaching layout.
+
+A native rerun viewer when a display exists (DISPLAY / WAYLAND_DISPLAY), else
+rerun's web viewer (from the installed wheel) on 127.0.0.1, with its address
+printed. The layout is `app.blueprint.make_blueprint(live=False)`, written to a
+temporary `.rbl` for the recording's application id and loaded next to it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import urllib.parse
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # rerun is imported when reviewing, not when the CLI parses arguments
+    import rerun as rr
+
+    from app.telemetry import ViewerProcess
+
+EXIT_BAD_INPUT = 2  # exit code for a missing or unreadable recording
+
+
+class ReviewError(Exception):
+    """The path is not a readable rerun recording (one-line, user-facing message)."""
+
+
+def check_recording(path: str | Path) -> tuple[list[str], bool]:
+    """Application ids of the recordings in the file, and whether it holds joint torques.
+
+    Raises ReviewError with a one-line message for a missing path, a directory,
+    a file that is not a rerun recording, or one without any recording in it.
+    """
+    import rerun as rr
+
+    p = Path(path)
+    if not p.exists():
+        raise ReviewError(f"{p}: no such file")
+    if p.is_dir():
+        raise ReviewError(f"{p}: is a directory, expected a .rrd file")
+    try:
+        reader = rr.chunk.RrdReader(p)
+        stores = reader.recordings()
+    except (RuntimeError, ValueError, OSError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        reason = reason.split(f"{p}: ", 1)[-1]  # rerun repeats the path
+        raise ReviewError(f"{p}: not a readable rerun recording ({reason})") from None
+    if not stores:
+        raise ReviewError(f"{p}: the file holds no rerun recording")
+    app_ids = sorted({s.application_id for s in stores})
+    return app_ids, _has_tau(reader)
+
+
+def _has_tau(reader: rr.chunk.RrdReader) -> bool:
+    from app.telemetry import TAU
+
+    try:
+        return f"/{TAU}" in set(reader.store().schema().entity_paths())
+    except Exception:  # noqa: BLE001 - files without a footer: show the torque plot anyway
+        return True
+
+
+def write_blueprints(app_ids: list[str], has_tau: bool, folder: Path) -> list[Path]:
+    """The review layout as one `.rbl` per application id, in folder."""
+    from app.blueprint import make_blueprint
+
+    paths = []
+    for i, app_id in enumerate(app_ids):
+        path = folder / f"layout_{i}.rbl"
+        make_blueprint(has_tau=has_tau, live=False).save(app_id, str(path))
+        paths.append(path)
+    return paths
+
+
+def start_review(
+    path: str | Path, *, web: bool | None = None, web_port: int = 0, quiet: bool = False
+) -> tuple[ViewerProcess, str | None, tempfile.TemporaryDirectory]:
+    """Check the recording and start a viewer on it with the review layout.
+
+    web: None picks the native viewer when a display exists, else the web viewer.
+    Returns (viewer process, web address or None, the temporary folder holding
+    the layout; keep it until the viewer has read it). Raises ReviewError.
+    """
+    from app.telemetry import ViewerProcess, free_port, has_display, start_web_viewer
+
+    app_ids, has_tau = check_recording(path)
+    tmp = tempfile.TemporaryDirectory(prefix="haptic-guide-review-")
+    files = [
+        str(Path(path).resolve()),
+        *map(str, write_blueprints(app_ids, has_tau, Path(tmp.name))),
+    ]
+    if web is None:
+        web = not has_display()
+    if not web:
+        return ViewerProcess(["--bind", "127.0.0.1", *files], quiet=quiet), None, tmp
+    grpc_port = free_port()
+    viewer = start_web_viewer(
+        web_port=web_port, extra=["--port", str(grpc_port), *files], quiet=quiet
+    )
+    grpc = urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc_port}/proxy", safe="")
+    return viewer, f"{viewer.url}/?url={grpc}", tmp
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add the `review` subcommand to the CLI's subparsers."""
+    p = subparsers.add_parser(
+        "review",
+        help="open a recorded session (.rrd) in rerun's viewer with the teaching layout",
+        description=__doc__.splitlines()[0],
+    )
+    p.add_argument("path", metavar="PATH.rrd", help="a recording written by serve --record")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument(
+        "--web",
+        dest="web",
+        action="store_true",
+        default=None,
+        help="use the web viewer even when a display exists",
+    )
+    mode.add_argument(
+        "--native", dest="web", action="store_false", help="use the native viewer (needs a display)"
+    )
+    p.add_argument(
+        "--web-port",
+        type=int,
+        default=0,
+        help="port of the web viewer on 127.0.0.1 (default: a free one)",
+    )
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Open the recording and wait until the viewer closes (or Ctrl-C). Exit code."""
+    try:
+        viewer, url, tmp = start_review(
+            args.path, web=getattr(args, "web", None), web_port=getattr(args, "web_port", 0)
+        )
+    except ReviewError as exc:
+        print(f"haptic-guide review: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    with tmp:
+        if url is not None:
+            print(f"rerun web viewer: {url}  (Ctrl-C to stop)", flush=True)
+        try:
+            code = viewer.wait()
+        except KeyboardInterrupt:
+            code = 0
+        finally:
+            viewer.stop()
+    return 0 if code in (0, -2, -15, 130) else code

@@ -1,0 +1,836 @@
+"""Rerun telemetry: one session's signals, settings and trials, live and/or to a `.rrd`.
+
+The recording schema (Contract 3 of the design, documented in the README):
+
+    timeline `sim_time` (duration, integer ns = round(t * 1e9))
+    signals/p, p_d, p_s, e, f, h   rr.Scalars [x, y], every sample, SI units
+    signals/tau                    rr.Scalars [tau1, tau2] (linkage devices only)
+    signals/saturated              rr.Scalars [0 or 1], every sample
+    session                        the settings, static (rr.AnyValues + a rr.TextDocument)
+    session/changes                settings changed mid-session, on sim_time
+    trials                         rr.TextLog + rr.AnyValues (event, trial, metrics) per
+                                   trial start / end, on sim_time
+    trials/active                  rr.Scalars [1 inside a trial, 0 outside]
+
+and, for the teaching layout only (`app/blueprint.py`), derived at a lower rate:
+
+    derived/f_norm, derived/e_norm   rr.Scalars [|f|], [|e|], every DERIVED_EVERY samples
+    limits/F, limits/F_over_K, limits/F_tau   rr.Scalars [+L, -L], once per flush (NaN = none)
+    workspace/paths/{p,p_s,p_d}      rr.LineStrips2D, one decimated strip per flush
+    workspace/now                    rr.Points2D: tool, proxy, desired at the flush's end
+
+One `Telemetry` owns one `rr.RecordingStream` (never rerun's global one: several
+sessions share a server process). Samples are buffered and sent in batches with
+`send_columns`; nothing is logged per step.
+
+The live sinks bind to 127.0.0.1. The web viewer and the native viewer are the
+`rerun` executable of the installed wheel run with `--bind 127.0.0.1`: the
+in-process `rr.serve_web_viewer` of rerun 0.41 always binds 0.0.0.0.
+"""
+
+from __future__ import annotations
+
+import atexit
+import json
+import logging
+import math
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import threading
+import urllib.parse
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+import pyarrow as pa
+import rerun as rr
+
+from app.blueprint import make_blueprint
+from scenes.sample import FIELDS, Sample
+
+log = logging.getLogger(__name__)
+
+APPLICATION_ID = "haptic-guide"
+TIMELINE = "sim_time"
+LiveMode = Literal["off", "grpc", "web", "spawn"]
+LIVE_MODES: tuple[str, ...] = ("off", "grpc", "web", "spawn")
+
+# Entity path of each two-component signal -> its two columns in `FIELDS`.
+SIGNALS: dict[str, tuple[str, str]] = {
+    "signals/p": ("px", "py"),
+    "signals/p_d": ("pdx", "pdy"),
+    "signals/p_s": ("psx", "psy"),
+    "signals/e": ("ex", "ey"),
+    "signals/f": ("fx", "fy"),
+    "signals/h": ("hx", "hy"),
+}
+TAU = "signals/tau"
+SATURATED = "signals/saturated"
+SCHEMA_ENTITIES: tuple[str, ...] = (*SIGNALS, TAU, SATURATED)
+_LIMITS = ("limits/F", "limits/F_over_K", "limits/F_tau")
+
+DEFAULT_SERVER_MEMORY_LIMIT = "256MiB"  # gRPC server buffer for late viewers; oldest dropped
+DEFAULT_VIEWER_MEMORY_LIMIT = "1GiB"  # native viewer's own store limit (spawn mode)
+DEFAULT_FLUSH_ROWS = 200  # samples per send_columns batch: 125 ms at 1600 Hz, 200 ms at 1 kHz
+MAX_BUFFER_ROWS = 16000  # with a flusher thread: send inline only past 10 s at 1600 Hz
+DERIVED_EVERY = 4  # |f| and |e| are logged every 4th sample (400 Hz at T = 1/1600 s)
+WORKSPACE_EVERY = 16  # workspace paths keep every 16th sample (100 Hz at T = 1/1600 s)
+
+_COL = {name: i for i, name in enumerate(FIELDS)}
+_SIGNAL_COLS = {path: [_COL[a], _COL[b]] for path, (a, b) in SIGNALS.items()}
+_TAU_COLS = [_COL["tau1"], _COL["tau2"]]
+_T, _SAT = _COL["t"], _COL["saturated"]
+_FX, _FY, _EX, _EY = _COL["fx"], _COL["fy"], _COL["ex"], _COL["ey"]
+
+
+def sim_time_ns(t: np.ndarray | float) -> np.ndarray:
+    """Sim time in s -> integer ns on the `sim_time` timeline (round to nearest)."""
+    return np.rint(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64)
+
+
+class Telemetry:
+    """One session's telemetry: a private RecordingStream and its sinks.
+
+    record: write everything to this `.rrd` (closed cleanly by `close`).
+    live: "off"; "grpc" (a gRPC server on `host` that a viewer can connect to,
+    `grpc_uri`); "web" (plus rerun's web viewer on `host`, `viewer_url`);
+    "spawn" (plus a native viewer window; needs a display).
+    server_memory_limit bounds what the gRPC server keeps for late viewers.
+
+    Feed samples with `append` / `extend` / `extend_array` from the session
+    thread; they are sent every `flush_rows` samples and on `flush` / `close`.
+    `log_settings`, `trial_start`, `trial_end` may be called from any thread.
+    """
+
+    def __init__(
+        self,
+        *,
+        record: str | os.PathLike[str] | None = None,
+        live: LiveMode = "off",
+        settings: Mapping[str, object] | None = None,
+        host: str = "127.0.0.1",
+        grpc_port: int = 0,
+        web_port: int = 0,
+        server_memory_limit: str = DEFAULT_SERVER_MEMORY_LIMIT,
+        flush_rows: int = DEFAULT_FLUSH_ROWS,
+        application_id: str = APPLICATION_ID,
+        recording_id: str | None = None,
+        has_tau: bool | None = None,
+        blueprint: bool = True,
+        flush_interval_s: float | None = None,
+        plots: bool = True,
+    ) -> None:
+        if live not in LIVE_MODES:
+            raise ValueError(f"live must be one of {LIVE_MODES}, got {live!r}")
+        if flush_rows < 1:
+            raise ValueError(f"flush_rows must be >= 1, got {flush_rows!r}")
+        if flush_interval_s is not None and not (0 < flush_interval_s < math.inf):
+            raise ValueError(f"flush_interval_s must be > 0 s or None, got {flush_interval_s!r}")
+        self.path = Path(record) if record is not None else None
+        self.live = live
+        self.grpc_uri: str | None = None
+        self.viewer_url: str | None = None
+        self.viewer: ViewerProcess | None = None
+        # With a flusher thread, append/extend only buffer (up to a cap that bounds memory).
+        self._plots = bool(plots)
+        self._flush_rows = int(flush_rows) if flush_interval_s is None else MAX_BUFFER_ROWS
+        self._flusher: threading.Thread | None = None
+        self._stop_flusher = threading.Event()
+        self._has_tau = has_tau
+        self._lock = threading.RLock()
+        self._buf: list[Sample] = []
+        self._pending: list[np.ndarray] = []
+        self._settings: dict[str, object] | None = None
+        self._limits = (math.nan, math.nan, math.nan)  # F, F/K, F_tau (see _LIMITS)
+        self._limits_seen: set[str] = set()
+        self._last: np.ndarray | None = None  # last sample row sent (workspace continuity)
+        self._derived_phase = 0  # sample count mod DERIVED_EVERY
+        self._workspace_phase = 0
+        self._open_trial: int | str | None = None  # the trial started and not yet ended
+        self._trials = 0  # trials marked by log_trial
+        self._closed = False
+
+        if self._has_tau is None and settings is not None:
+            self._has_tau = _infer_has_tau(settings)
+        self.rec = rr.RecordingStream(application_id, recording_id=recording_id)
+        self.rec.set_log_time_enabled(False)  # one timeline: sim_time
+        self.rec.set_log_tick_enabled(False)
+        sinks: list[rr.FileSink | rr.GrpcServerSink] = []
+        if self.path is not None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            sinks.append(rr.FileSink(str(self.path)))
+        if live != "off":
+            port = grpc_port or free_port(host)
+            sinks.append(
+                rr.GrpcServerSink(bind_ip=host, port=port, server_memory_limit=server_memory_limit)
+            )
+            self.grpc_uri = f"rerun+http://{_url_host(host)}:{port}/proxy"
+        # Without a sink a RecordingStream buffers everything in memory: stay silent instead.
+        self.enabled = bool(sinks)
+        if self.enabled:
+            self.rec.set_sinks(*sinks)
+            if blueprint:
+                bp = make_blueprint(has_tau=self._has_tau is not False, live=True)
+                self.rec.send_blueprint(bp, make_active=True, make_default=True)
+            self._log_styles()
+        if settings is not None:
+            self.log_settings(settings)
+        if flush_interval_s is not None and self.enabled:
+            self._flusher = threading.Thread(
+                target=self._flush_loop, args=(flush_interval_s,), name="telemetry", daemon=True
+            )
+            self._flusher.start()
+        if live == "web":
+            self.viewer_url = shared_web_viewer(host=host, web_port=web_port).url_for(self.grpc_uri)
+        elif live == "spawn":
+            self.viewer = start_native_viewer(self.grpc_uri)
+
+    # -- samples --------------------------------------------------------------
+
+    def append(self, sample: Sample) -> None:
+        """Buffer one sample; sends a batch every `flush_rows` samples."""
+        with self._lock:
+            buf = self._buf
+            buf.append(sample)
+            if len(buf) >= self._flush_rows:
+                self._take_buffer()
+                self._send_pending()
+
+    def extend(self, samples: Iterable[Sample]) -> None:
+        """Buffer many samples (e.g. the result of `world.run(n)`)."""
+        with self._lock:
+            self._buf.extend(samples)
+            if len(self._buf) >= self._flush_rows:
+                self._take_buffer()
+                self._send_pending()
+
+    def extend_array(self, array: np.ndarray) -> None:
+        """Buffer samples already stacked by `samples_to_array` (n, len(FIELDS))."""
+        array = np.asarray(array, dtype=np.float64)
+        if array.ndim != 2 or array.shape[1] != len(FIELDS):
+            raise ValueError(f"array must have shape (n, {len(FIELDS)}), got {array.shape}")
+        with self._lock:
+            self._take_buffer()
+            self._pending.append(array)
+            if sum(len(a) for a in self._pending) >= self._flush_rows:
+                self._send_pending()
+
+    def flush(self) -> None:
+        """Send every buffered sample now (one send_columns per entity)."""
+        with self._lock:
+            self._take_buffer()
+            self._send_pending()
+
+    def _flush_loop(self, interval: float) -> None:
+        while not self._stop_flusher.wait(interval):
+            try:
+                self.flush()
+            except Exception:  # telemetry must never take the session down
+                log.exception("telemetry flush failed")
+
+    def _take_buffer(self) -> None:
+        buf, self._buf = self._buf, []
+        if buf:
+            self._pending.append(np.asarray(buf, dtype=np.float64))
+
+    def _send_pending(self) -> None:
+        if self._closed or not self.enabled or not self._pending:
+            self._pending = []
+            return
+        a = self._pending[0] if len(self._pending) == 1 else np.concatenate(self._pending)
+        self._pending = []
+        if len(a) == 0:
+            return
+        self._send(a)
+
+    def _send(self, a: np.ndarray) -> None:
+        send = self.rec.send_columns
+        ns = sim_time_ns(a[:, _T])
+        times = [_Times(ns)]
+        for path, cols in _SIGNAL_COLS.items():
+            send(path, times, [_scalars(a[:, cols])])
+        if self._has_tau is None:
+            self._has_tau = bool(np.isfinite(a[:, _TAU_COLS]).any())
+            if self._has_tau:
+                self._log_tau_styles()
+        if self._has_tau:
+            send(TAU, times, [_scalars(a[:, _TAU_COLS])])
+        send(SATURATED, times, [_scalars(a[:, _SAT])])
+        if self._plots:
+            self._send_plots(a, ns)
+
+    def _send_plots(self, a: np.ndarray, ns: np.ndarray) -> None:
+        """What only the teaching layout needs: |f|, |e|, the limits, the workspace."""
+        send = self.rec.send_columns
+        # Derived series for the plots, every DERIVED_EVERY-th sample of the session.
+        start = (-self._derived_phase) % DERIVED_EVERY
+        self._derived_phase = (self._derived_phase + len(a)) % DERIVED_EVERY
+        if start < len(a):
+            sub = a[start::DERIVED_EVERY]
+            d_times = [_Times(ns[start::DERIVED_EVERY])]
+            send("derived/f_norm", d_times, [_scalars(np.hypot(sub[:, _FX], sub[:, _FY]))])
+            send("derived/e_norm", d_times, [_scalars(np.hypot(sub[:, _EX], sub[:, _EY]))])
+        self._send_limits(ns[[0, -1]] if len(ns) > 1 else ns[:1])
+        self._send_workspace(a, ns[-1:])
+
+    def _send_limits(self, ns: np.ndarray) -> None:
+        """The limit lines at these times; a limit the session never had is not logged
+        (no empty legend entry), one that went away is NaN (a gap)."""
+        times = [_Times(ns)]
+        for path, value in zip(_LIMITS, self._limits, strict=True):
+            if math.isnan(value) and path not in self._limits_seen:
+                continue
+            self._limits_seen.add(path)
+            col = np.tile([value, -value], (len(ns), 1))
+            self.rec.send_columns(path, times, [_scalars(col)])
+
+    def _send_workspace(self, a: np.ndarray, t_ns: np.ndarray) -> None:
+        """One decimated strip per path for this batch (joined to the previous one),
+        and the newest tool, proxy and desired points."""
+        start = (-self._workspace_phase) % WORKSPACE_EVERY
+        self._workspace_phase = (self._workspace_phase + len(a)) % WORKSPACE_EVERY
+        keep = list(range(start, len(a), WORKSPACE_EVERY))
+        if not keep or keep[-1] != len(a) - 1:
+            keep.append(len(a) - 1)  # the strip ends at the newest sample
+        rows = a[keep]
+        if self._last is not None:
+            rows = np.vstack([self._last[None, :], rows])  # joins the previous strip
+        self._last = a[-1].copy()
+        times = [_Times(t_ns)]
+        send = self.rec.send_columns
+        for name in ("p", "p_s", "p_d"):
+            send(
+                f"workspace/paths/{name}", times, [_strip(rows[:, _SIGNAL_COLS[f"signals/{name}"]])]
+            )
+        now = a[
+            -1,
+            _SIGNAL_COLS["signals/p"] + _SIGNAL_COLS["signals/p_s"] + _SIGNAL_COLS["signals/p_d"],
+        ]
+        send("workspace/now", times, [_points(now.reshape(3, 2))])
+
+    # -- settings and trials --------------------------------------------------
+
+    def log_settings(self, settings: Mapping[str, object], t: float | None = None) -> None:
+        """Log the session settings (device, controller, K, B, H, F or F_tau, T, scene,
+        setting name): static under `session` the first time; afterwards, only if
+        something changed, on `sim_time` under `session/changes` at t (s; default: the
+        newest sample sent). Also moves the plotted limits (F, F/K, F_tau)."""
+        settings = dict(settings)
+        with self._lock:
+            if self._closed:
+                return
+            self._take_buffer()
+            self._send_pending()  # samples so far were made under the old settings
+            old = self._settings
+            changed = {k: v for k, v in settings.items() if old is None or old.get(k) != v}
+            changed.update({k: None for k in (old or {}) if k not in settings})
+            if old is not None and not changed:
+                return
+            self._settings = settings
+            self._limits = _limits(settings)
+            if not self.enabled:
+                return
+            values = _any_values(settings)
+            doc = rr.TextDocument(_settings_markdown(settings), media_type="text/markdown")
+            if old is None:
+                self.rec.log("session", rr.AnyValues(**values), doc, static=True)
+                return
+            if t is not None:
+                t_ns = int(sim_time_ns(t))
+            else:
+                t_ns = int(sim_time_ns(self._last[_T])) if self._last is not None else 0
+            text = "settings: " + ", ".join(
+                f"{k} {_fmt(old.get(k))} -> {_fmt(v)}" for k, v in changed.items()
+            )
+            self.rec.set_time(TIMELINE, duration=np.timedelta64(t_ns, "ns"))
+            try:
+                self.rec.log(
+                    "session/changes",
+                    rr.AnyValues(**values, changed=",".join(sorted(changed))),
+                    rr.TextLog(text, level="INFO"),
+                    doc,
+                )
+            finally:
+                self.rec.reset_time()
+            if self._plots:
+                self._send_limits(np.array([t_ns], dtype=np.int64))
+
+    @property
+    def settings(self) -> dict[str, object] | None:
+        """The settings logged last (a copy), or None."""
+        return dict(self._settings) if self._settings is not None else None
+
+    def log_samples(self, samples: Iterable[Sample]) -> None:
+        """Same as `extend`."""
+        self.extend(samples)
+
+    def log_trial(self, result: object) -> None:
+        """Mark a finished trial (a `scenes.tasks.TrialResult`) with its metrics; its
+        start too unless `trial_start` already marked it."""
+        if self._open_trial is None:
+            info = {"kind": result.kind, "setting": result.setting}
+            if result.target is not None:
+                info["target"] = result.target
+            self.trial_start(result.t_start, **info)
+        self.trial_end(result.t_end, result.metrics())
+
+    def trial_start(self, t: float, trial: int | str | None = None, **info: object) -> int | str:
+        """Mark the start of a trial at sim time t (s); trial defaults to the next
+        number (1, 2, ...). Returns the trial's id."""
+        with self._lock:
+            if trial is None:
+                trial = self._trials + 1
+            if isinstance(trial, int):
+                self._trials = max(self._trials, trial)
+            self._open_trial = trial
+            self._trial_event(t, "start", trial, info)
+            return trial
+
+    def trial_end(
+        self, t: float, metrics: Mapping[str, float] | None = None, trial: int | str | None = None
+    ) -> None:
+        """Mark the end of a trial (default: the open one) at sim time t (s) with its
+        metrics (T and D for positioning, L for tracking)."""
+        self._close_trial(t, "end", trial, dict(metrics or {}))
+
+    def trial_abort(self, t: float) -> None:
+        """Mark the open trial (if any) as aborted at sim time t (s)."""
+        if self._open_trial is not None:
+            self._close_trial(t, "abort", None, {})
+
+    def _close_trial(self, t: float, event: str, trial: int | str | None, info: dict) -> None:
+        with self._lock:
+            if trial is None:
+                trial = self._open_trial if self._open_trial is not None else self._trials
+            self._open_trial = None
+            self._trial_event(t, event, trial, info)
+
+    def _trial_event(self, t: float, event: str, trial: int | str, info: dict) -> None:
+        if self._closed or not self.enabled:
+            return
+        t_ns = int(sim_time_ns(t))
+        parts = ", ".join(f"{k}={_fmt(v)}" for k, v in info.items())
+        text = f"trial {trial} {event}" + (f": {parts}" if parts else "")
+        self.rec.set_time(TIMELINE, duration=np.timedelta64(t_ns, "ns"))
+        try:
+            self.rec.log(
+                "trials",
+                rr.AnyValues(event=event, trial=str(trial), **_any_values(info)),
+                rr.TextLog(text, level="INFO"),
+            )
+            self.rec.log("trials/active", rr.Scalars([1.0 if event == "start" else 0.0]))
+        finally:
+            self.rec.reset_time()
+
+    @property
+    def open_trial(self) -> int | str | None:
+        """The trial started and not yet ended, or None."""
+        return self._open_trial
+
+    # -- lifetime -------------------------------------------------------------
+
+    def close(self) -> None:
+        """Send what is buffered, then flush and close every sink (the file is complete)."""
+        self._stop_flusher.set()
+        if self._flusher is not None and self._flusher is not threading.current_thread():
+            self._flusher.join(5.0)
+        with self._lock:
+            if self._closed:
+                return
+            self._take_buffer()
+            self._send_pending()
+            self._closed = True
+            self.rec.flush()
+            self.rec.disconnect()
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    def __enter__(self) -> Telemetry:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _log_tau_styles(self) -> None:
+        for path in _TAU_STYLES if self._plots else _TAU_STYLES[:1]:
+            self.rec.log(path, _STYLES[path], static=True)
+
+    def _log_styles(self) -> None:
+        """Names, colours and step interpolation of every plotted series, static."""
+        for path, style in _STYLES.items():
+            if path not in _TAU_STYLES and (self._plots or not path.startswith(_PLOT_ONLY)):
+                self.rec.log(path, style, static=True)
+        if self._has_tau:
+            self._log_tau_styles()
+        if not self._plots:
+            return
+        self.rec.log(
+            "workspace/now",
+            rr.Points2D.from_fields(
+                colors=[_BLUE, _ORANGE, _GREEN], labels=["p", "p_s", "p_d"], radii=[-4.0]
+            ),
+            static=True,
+        )
+        for name, color in (("p", _BLUE), ("p_s", _ORANGE), ("p_d", _GREEN)):
+            self.rec.log(
+                f"workspace/paths/{name}",
+                rr.LineStrips2D.from_fields(colors=[color], radii=[-1.5]),
+                static=True,
+            )
+        # Workspace y points up, rerun's 2-D views point y down: mirror below the origin.
+        for path in ("workspace/paths", "workspace/now"):
+            self.rec.log(path, rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
+
+
+# -- worlds ---------------------------------------------------------------------
+
+
+def settings_of(world: object, scene: str = "") -> dict[str, object]:
+    """The session settings of a `scenes.world.World` as logged under `session`:
+    device, controller, K, B, H, F or F_tau, T, scene, setting (name)."""
+    setting = world.setting
+    d = setting.as_dict()
+    out: dict[str, object] = {
+        "device": world.device.name,
+        "setting": d.pop("name"),
+        "controller": d.pop("controller"),
+    }
+    limit = "F_tau" if out["controller"] == "tl_psmc" else "F"
+    for key in ("K", "B", "H", limit, "T"):
+        out[key] = float(d[key])
+    out["task"] = getattr(world.task, "kind", "")
+    out["scene"] = scene
+    return out
+
+
+def recorder_for_world(
+    world: object, path: str | os.PathLike[str] | None = None, scene: str = "", **kw: object
+) -> Telemetry:
+    """A Telemetry for a world's session (its settings logged), recording to path.
+
+    Keyword arguments go to `Telemetry` (live=..., flush_interval_s=...)."""
+    device = world.device.name
+    return Telemetry(record=path, settings=settings_of(world, scene), has_tau=device == "A", **kw)
+
+
+class WorldFeed:
+    """A session listener: `session.add_listener(WorldFeed(tel, get_world, scene))`.
+
+    Called on the session thread with each batch of samples, it forwards them
+    and, by looking at the world (safe there: that thread owns it), logs
+    setting changes (at the batch's first sample) and trial starts and ends.
+    """
+
+    def __init__(self, telemetry: Telemetry, get_world, scene: str = "") -> None:
+        self.telemetry = telemetry
+        self.get_world = get_world
+        self.scene = scene
+        self._setting = None
+        self._results = None  # (task, number of results seen)
+        self._running = False
+
+    def __call__(self, samples: list[Sample]) -> None:
+        if not samples:
+            return
+        tel, world = self.telemetry, self.get_world()
+        if world.setting is not self._setting:
+            self._setting = world.setting
+            tel.log_settings(settings_of(world, self.scene), t=samples[0].t)
+        tel.extend(samples)
+        task = world.task
+        results = task.results
+        if self._results is None or self._results[0] is not task:
+            self._results, self._running = (task, len(results)), False
+        running = task.phase == task.running_phase and task.kind != "free"
+        if running and not self._running:
+            info = {"kind": task.kind, "setting": task.label}
+            if getattr(task, "target", None) is not None:
+                info["target"] = task.target
+            tel.trial_start(task.t_beep, **info)
+        new = results[self._results[1] :]
+        for result in new:
+            tel.log_trial(result)
+        if self._running and not running and not new:
+            tel.trial_abort(samples[-1].t)  # reset or scene change mid-trial
+        self._results = (task, len(results))
+        self._running = running
+
+
+# -- arrow columns for send_columns -----------------------------------------------
+# rr.Scalars.columns() costs ~60 us per call in conversions; these build the same
+# arrow arrays directly (send_columns only asks for the descriptor and the array).
+
+_SCALARS = rr.Scalars.descriptor_scalars()
+_STRIPS = rr.LineStrips2D.descriptor_strips()
+_POSITIONS = rr.Points2D.descriptor_positions()
+_VEC2 = pa.list_(pa.field("item", pa.float32(), nullable=False), 2)
+_STRIP = pa.list_(pa.field("item", _VEC2, nullable=False))
+_DURATION = pa.duration("ns")
+
+
+class _Times:
+    """A `sim_time` index column from integer ns (what rr.TimeColumn builds)."""
+
+    __slots__ = ("array",)
+
+    def __init__(self, ns: np.ndarray) -> None:
+        ns = np.ascontiguousarray(ns, dtype=np.int64)
+        self.array = pa.Array.from_buffers(_DURATION, len(ns), [None, pa.py_buffer(ns)])
+
+    def timeline_name(self) -> str:
+        return TIMELINE
+
+    def as_arrow_array(self) -> pa.Array:
+        return self.array
+
+
+class _Column:
+    __slots__ = ("array", "descriptor")
+
+    def __init__(self, descriptor: rr.ComponentDescriptor, array: pa.Array) -> None:
+        self.descriptor, self.array = descriptor, array
+
+    def component_descriptor(self) -> rr.ComponentDescriptor:
+        return self.descriptor
+
+    def as_arrow_array(self) -> pa.Array:
+        return self.array
+
+
+def _offsets(n: int, width: int) -> pa.Array:
+    return pa.array(np.arange(0, n * width + 1, width, dtype=np.int32))
+
+
+def _scalars(values: np.ndarray) -> _Column:
+    """Rows of Scalars: (n,) -> one value per row, (n, k) -> k values per row (float64)."""
+    values = np.ascontiguousarray(values, dtype=np.float64)
+    width = 1 if values.ndim == 1 else values.shape[1]
+    flat = pa.array(values.reshape(-1), type=pa.float64())
+    return _Column(_SCALARS, pa.ListArray.from_arrays(_offsets(len(values), width), flat))
+
+
+def _vec2(points: np.ndarray) -> pa.Array:
+    flat = pa.array(np.ascontiguousarray(points, dtype=np.float32).reshape(-1), pa.float32())
+    return pa.FixedSizeListArray.from_arrays(flat, type=_VEC2)
+
+
+def _strip(points: np.ndarray) -> _Column:
+    """One row holding one line strip through the (n, 2) points."""
+    inner = pa.ListArray.from_arrays(_offsets(1, len(points)), _vec2(points), type=_STRIP)
+    return _Column(_STRIPS, pa.ListArray.from_arrays(_offsets(1, 1), inner))
+
+
+def _points(points: np.ndarray) -> _Column:
+    """One row holding the (n, 2) points."""
+    return _Column(_POSITIONS, pa.ListArray.from_arrays(_offsets(1, len(points)), _vec2(points)))
+
+
+# -- styles ---------------------------------------------------------------------
+
+_BLUE, _ORANGE, _GREEN = (31, 119, 180), (255, 127, 14), (44, 160, 44)
+_RED, _PURPLE, _GREY = (214, 39, 40), (148, 103, 189), (127, 127, 127)
+_LIMIT = (200, 60, 60)
+_STEP = rr.components.InterpolationMode.StepAfter
+
+
+def _pair(names: list[str], colors: list, step: bool = False) -> rr.SeriesLines:
+    return rr.SeriesLines(names=names, colors=colors, interpolation_mode=_STEP if step else None)
+
+
+_STYLES: dict[str, rr.SeriesLines] = {
+    "signals/p": _pair(["p_x", "p_y"], [_BLUE, _BLUE]),
+    "signals/p_s": _pair(["p_s,x", "p_s,y"], [_ORANGE, _ORANGE]),
+    "signals/p_d": _pair(["p_d,x", "p_d,y"], [_GREEN, _GREEN]),
+    "signals/e": _pair(["e_x", "e_y"], [_BLUE, _ORANGE]),
+    "signals/f": _pair(["f_x", "f_y"], [_BLUE, _ORANGE]),
+    "signals/h": _pair(["h_x", "h_y"], [_PURPLE, _GREEN]),
+    "signals/tau": _pair(["tau_1", "tau_2"], [_BLUE, _ORANGE]),
+    "signals/saturated": rr.SeriesLines(
+        names=["saturated"], colors=[_RED], interpolation_mode=_STEP
+    ),
+    "trials/active": rr.SeriesLines(names=["in trial"], colors=[_GREY], interpolation_mode=_STEP),
+    "derived/f_norm": rr.SeriesLines(names=["|f|"], colors=[(20, 20, 20)], widths=[2.0]),
+    "derived/e_norm": rr.SeriesLines(names=["|e|"], colors=[(20, 20, 20)], widths=[2.0]),
+    "limits/F": _pair(["+F", "-F"], [_LIMIT, _LIMIT], step=True),
+    "limits/F_over_K": _pair(["+F/K", "-F/K"], [_LIMIT, _LIMIT], step=True),
+    "limits/F_tau": _pair(["+F_tau", "-F_tau"], [_LIMIT, _LIMIT], step=True),
+}
+
+
+_TAU_STYLES = ("signals/tau", "limits/F_tau")
+_PLOT_ONLY = ("derived/", "limits/", "workspace")
+
+
+# -- helpers --------------------------------------------------------------------
+
+
+def _limits(settings: Mapping[str, object]) -> tuple[float, float, float]:
+    """(F, F/K, F_tau) for the plots; NaN where the setting has no such limit."""
+
+    def num(key: str) -> float:
+        v = settings.get(key)
+        try:
+            x = float(v)  # type: ignore[arg-type]
+        except (TypeError, ValueError):
+            return math.nan
+        return x if math.isfinite(x) and x > 0 else math.nan
+
+    F, K, F_tau = num("F"), num("K"), num("F_tau")
+    return F, F / K, F_tau
+
+
+def _infer_has_tau(settings: Mapping[str, object]) -> bool | None:
+    """Linkage devices (device "A", torque-limited PSMC) log joint torques."""
+    if settings.get("controller") == "tl_psmc" or settings.get("device") == "A":
+        return True
+    if settings.get("device") == "B":
+        return False
+    return None
+
+
+def _any_values(values: Mapping[str, object]) -> dict[str, object]:
+    """Scalars and strings as they are; anything else as JSON text; None dropped."""
+    out: dict[str, object] = {}
+    for k, v in values.items():
+        if v is None:
+            continue
+        if isinstance(v, bool | int | float | str):
+            out[k] = v
+        elif isinstance(v, np.generic):
+            out[k] = v.item()
+        else:
+            out[k] = json.dumps(v, default=str)
+    return out
+
+
+def _fmt(v: object) -> str:
+    return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+
+def _settings_markdown(settings: Mapping[str, object]) -> str:
+    rows = "\n".join(f"| {k} | {_fmt(v)} |" for k, v in settings.items())
+    return f"### Session settings\n\n| setting | value |\n|---|---|\n{rows}\n"
+
+
+def _url_host(host: str) -> str:
+    return f"[{host}]" if ":" in host else host
+
+
+def free_port(host: str = "127.0.0.1") -> int:
+    """A TCP port that is free on host right now (the OS picks it)."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        s.bind((host, 0))
+        return int(s.getsockname()[1])
+
+
+# -- viewer processes -----------------------------------------------------------
+
+
+def rerun_executable() -> str:
+    """The `rerun` executable of the installed rerun-sdk wheel."""
+    try:
+        import rerun_cli
+
+        exe = Path(rerun_cli.__file__).parent / "rerun"
+        if exe.is_file():
+            return str(exe)
+    except ImportError:
+        pass
+    found = shutil.which("rerun")
+    if found is None:
+        raise RuntimeError("the rerun executable was not found (is rerun-sdk installed?)")
+    return found
+
+
+def has_display() -> bool:
+    """True when a native window can open (X11 or Wayland)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+class ViewerProcess:
+    """A `rerun` viewer subprocess (web or native) that this process started."""
+
+    def __init__(self, args: list[str], *, url: str | None = None, quiet: bool = True) -> None:
+        env = {**os.environ, "BROWSER": "true"}  # never open a browser tab by itself
+        out = subprocess.DEVNULL if quiet else None
+        self.args = args
+        self.url = url
+        self.proc = subprocess.Popen(
+            [rerun_executable(), *args], stdout=out, stderr=out, env=env, stdin=subprocess.DEVNULL
+        )
+
+    def url_for(self, grpc_uri: str | None) -> str:
+        """This web viewer's address, opening the given gRPC stream."""
+        if grpc_uri is None or self.url is None:
+            return self.url or ""
+        return f"{self.url}/?url={urllib.parse.quote(grpc_uri, safe='')}"
+
+    def running(self) -> bool:
+        return self.proc.poll() is None
+
+    def wait(self) -> int:
+        return self.proc.wait()
+
+    def stop(self, timeout: float = 5.0) -> None:
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+
+
+def start_web_viewer(
+    *, host: str = "127.0.0.1", web_port: int = 0, extra: list[str] | None = None, quiet=True
+) -> ViewerProcess:
+    """rerun's web viewer (from the wheel) over HTTP on host:web_port."""
+    port = web_port or free_port(host)
+    args = ["--web-viewer", "--bind", host, "--web-viewer-port", str(port), *(extra or [])]
+    return ViewerProcess(args, url=f"http://{_url_host(host)}:{port}", quiet=quiet)
+
+
+def start_native_viewer(
+    grpc_uri: str | None, *, memory_limit: str = DEFAULT_VIEWER_MEMORY_LIMIT
+) -> ViewerProcess:
+    """A native viewer window reading the given gRPC stream (needs a display)."""
+    if not has_display():
+        print(
+            "rerun: no display (DISPLAY / WAYLAND_DISPLAY unset), not spawning a viewer",
+            file=sys.stderr,
+        )
+    args = ["--bind", "127.0.0.1", "--memory-limit", memory_limit]
+    return ViewerProcess([*args, *([grpc_uri] if grpc_uri else [])])
+
+
+_shared: dict[tuple[str, int], ViewerProcess] = {}
+_shared_lock = threading.Lock()
+
+
+def shared_web_viewer(*, host: str = "127.0.0.1", web_port: int = 0) -> ViewerProcess:
+    """One web viewer per process and address: every session links to it with its own
+    `?url=` (its gRPC stream). Stopped when the process exits."""
+    with _shared_lock:
+        key = (host, web_port)
+        viewer = _shared.get(key)
+        if viewer is None or not viewer.running():
+            viewer = start_web_viewer(host=host, web_port=web_port)
+            _shared[key] = viewer
+        return viewer
+
+
+@atexit.register
+def stop_shared_web_viewers() -> None:
+    """Stop the web viewers started by `shared_web_viewer` (also done at exit)."""
+    with _shared_lock:
+        viewers = list(_shared.values())
+        _shared.clear()
+    for viewer in viewers:
+        viewer.stop()

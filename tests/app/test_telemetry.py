@@ -1,0 +1,288 @@
+"""Telemetry recordings read back with rerun's own reader (real rerun, no mocks)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rerun as rr
+
+from app.telemetry import (
+    SATURATED,
+    SCHEMA_ENTITIES,
+    SIGNALS,
+    TAU,
+    TIMELINE,
+    Telemetry,
+    sim_time_ns,
+)
+from scenes.sample import FIELDS, Sample, samples_to_array
+
+T = 1.0 / 1600.0
+SETTINGS = {
+    "device": "A",
+    "controller": "tl_psmc",
+    "K": 60000.0,
+    "B": 210.0,
+    "H": 0.1,
+    "F_tau": 7.0,
+    "T": T,
+    "scene": "free",
+    "setting": "C2",
+}
+
+
+def synthetic(n: int, *, tau: bool = True, t0: float = 0.0, seed: int = 0) -> list[Sample]:
+    """Varied, non-round values: sines of different frequencies and phases plus noise."""
+    rng = np.random.default_rng(seed)
+    k = np.arange(n)
+    t = t0 + k * T
+    cols = [t]
+    for i in range(14):
+        f, phase, amp = 0.3 + 0.37 * i, rng.uniform(0, 2 * np.pi), 10.0 ** rng.uniform(-5, 0)
+        cols.append(amp * np.sin(2 * np.pi * f * t + phase) + rng.normal(0, amp * 1e-3, n))
+    cols.append((np.sin(2 * np.pi * 0.7 * t) > 0.6).astype(float))
+    a = np.column_stack(cols)
+    if not tau:
+        a[:, FIELDS.index("tau1")] = a[:, FIELDS.index("tau2")] = np.nan
+    return [Sample(*row) for row in a.tolist()]
+
+
+def read_back(path: Path) -> dict[str, list[dict]]:
+    """entity path (no leading /) -> its rows as dicts (RowId dropped; `_static`;
+    `_ns` = the sim_time in integer ns, read as int64 from the arrow column)."""
+    rows: dict[str, list[dict]] = {}
+    for chunk in rr.chunk.RrdReader(path).stream():
+        batch = chunk.to_record_batch()
+        names = [n for n in batch.schema.names if n != "rerun.controls.RowId"]
+        entity = chunk.entity_path.lstrip("/")
+        if TIMELINE in batch.schema.names:
+            ns = batch.column(TIMELINE).to_numpy().astype("timedelta64[ns]").astype(np.int64)
+        else:
+            ns = [None] * batch.num_rows
+        for row, t_ns in zip(batch.select(names).to_pylist(), ns, strict=True):
+            row["_static"] = chunk.is_static
+            row["_ns"] = None if t_ns is None else int(t_ns)
+            rows.setdefault(entity, []).append(row)
+    return rows
+
+
+def series(rows: list[dict]) -> tuple[np.ndarray, np.ndarray]:
+    """(ns, values) of an entity's temporal Scalars rows, sorted by time."""
+    data = [r for r in rows if not r["_static"] and r.get("Scalars:scalars") is not None]
+    data.sort(key=lambda r: r["_ns"])
+    ns = np.array([r["_ns"] for r in data], dtype=np.int64)
+    values = np.array([r["Scalars:scalars"] for r in data], dtype=np.float64)
+    return ns, values
+
+
+def duration_type(path: Path, entity: str) -> str:
+    for chunk in rr.chunk.RrdReader(path).stream():
+        if chunk.entity_path == f"/{entity}" and not chunk.is_static:
+            return str(chunk.to_record_batch().schema.field(TIMELINE).type)
+    raise AssertionError(f"{entity} not found")
+
+
+@pytest.fixture
+def recording(tmp_path: Path) -> tuple[Path, list[Sample]]:
+    path = tmp_path / "session.rrd"
+    samples = synthetic(1237)  # not a multiple of the batch size
+    with Telemetry(record=path, settings=SETTINGS, flush_rows=200) as tel:
+        tel.trial_start(0.1, target=2)
+        for s in samples[:700]:
+            tel.append(s)
+        tel.extend(samples[700:])
+        tel.trial_end(0.6, {"T": 0.5, "D": 0.0123})
+    return path, samples
+
+
+def test_every_schema_entity_is_on_sim_time_with_exact_values(recording) -> None:
+    path, samples = recording
+    rows = read_back(path)
+    a = samples_to_array(samples)
+    expected_ns = sim_time_ns(a[:, 0])
+    for entity in SCHEMA_ENTITIES:
+        assert entity in rows, f"{entity} missing"
+        assert duration_type(path, entity) == "duration[ns]"
+        ns, values = series(rows[entity])
+        np.testing.assert_array_equal(ns, expected_ns)
+        if entity in SIGNALS:
+            cols = [FIELDS.index(c) for c in SIGNALS[entity]]
+        elif entity == TAU:
+            cols = [FIELDS.index("tau1"), FIELDS.index("tau2")]
+        else:
+            assert entity == SATURATED
+            cols = [FIELDS.index("saturated")]
+        # exact, bit for bit: same float64 values, no rounding on the way
+        assert values.shape == (len(samples), len(cols))
+        assert np.array_equal(values, a[:, cols]), entity
+
+
+def test_sim_time_is_integer_ns_of_the_sample_time() -> None:
+    assert sim_time_ns(0.0) == 0
+    assert sim_time_ns(1.0 / 1600.0) == 625_000
+    assert sim_time_ns(96000 / 1600.0) == 60_000_000_000
+    assert sim_time_ns(0.001 * 12345) == 12_345_000_000
+
+
+def test_settings_are_static_under_session(recording) -> None:
+    path, _ = recording
+    session = [r for r in read_back(path)["session"] if r["_static"]]
+    assert len(session) == 1
+    row = session[0]
+    for key, value in SETTINGS.items():
+        assert row[key] == [value], key
+    assert "| K | 60000 |" in row["TextDocument:text"][0]  # the table shown in the viewer
+
+
+def test_trials_are_marked_with_start_end_and_metrics(recording) -> None:
+    path, _ = recording
+    rows = read_back(path)
+    trials = sorted(rows["trials"], key=lambda r: r["_ns"])
+    assert [r["event"] for r in trials] == [["start"], ["end"]]
+    assert [r["_ns"] for r in trials] == [100_000_000, 600_000_000]
+    assert trials[0]["trial"] == ["1"] and trials[1]["trial"] == ["1"]
+    assert trials[0]["target"] == [2]
+    assert trials[1]["T"] == [0.5] and trials[1]["D"] == [0.0123]
+    assert "trial 1 end" in trials[1]["TextLog:text"][0]
+    ns, active = series(rows["trials/active"])
+    assert ns.tolist() == [100_000_000, 600_000_000]
+    assert active[:, 0].tolist() == [1.0, 0.0]
+
+
+def test_settings_changed_mid_session_are_recorded_when_they_change(tmp_path: Path) -> None:
+    path = tmp_path / "change.rrd"
+    with Telemetry(record=path, settings=SETTINGS) as tel:
+        tel.extend(synthetic(400))
+        tel.log_settings(SETTINGS, t=0.1)  # nothing changed: nothing logged
+        tel.log_settings({**SETTINGS, "K": 30000.0, "setting": "custom"}, t=0.2)
+        tel.extend(synthetic(400, t0=400 * T))
+    rows = read_back(path)
+    static = [r for r in rows["session"] if r["_static"]]
+    assert static[0]["K"] == [60000.0]  # the static entry keeps the session's start
+    changes = rows["session/changes"]
+    assert len(changes) == 1
+    assert changes[0]["_ns"] == 200_000_000
+    assert changes[0]["K"] == [30000.0]
+    assert changes[0]["changed"] == ["K,setting"]
+    assert "K 60000 -> 30000" in changes[0]["TextLog:text"][0]
+    # the plotted torque limit is there; the force limits (no F here) are not
+    assert len(series(rows["limits/F_tau"])[0]) > 0
+    assert len(series(rows.get("limits/F", []))[0]) == 0
+
+
+def test_point_tool_has_no_tau_entity(tmp_path: Path) -> None:
+    path = tmp_path / "point.rrd"
+    settings = {**SETTINGS, "device": "B", "controller": "psmc", "F": 1.0, "K": 800.0}
+    del settings["F_tau"]
+    with Telemetry(record=path, settings=settings) as tel:
+        tel.extend(synthetic(500, tau=False))
+    rows = read_back(path)
+    assert TAU not in rows
+    for entity in (*SIGNALS, SATURATED):
+        assert len(series(rows[entity])[0]) == 500
+    _, F = series(rows["limits/F"])
+    _, F_over_K = series(rows["limits/F_over_K"])
+    assert np.all(F == [1.0, -1.0]) and np.all(F_over_K == [1.0 / 800.0, -1.0 / 800.0])
+
+
+def test_extend_array_records_the_same_values_as_append(tmp_path: Path) -> None:
+    samples = synthetic(333)
+    a, b = tmp_path / "a.rrd", tmp_path / "b.rrd"
+    with Telemetry(record=a, settings=SETTINGS, flush_rows=64) as tel:
+        for s in samples:
+            tel.append(s)
+    with Telemetry(record=b, settings=SETTINGS, flush_rows=1000) as tel:
+        tel.extend_array(samples_to_array(samples))
+    ra, rb = read_back(a), read_back(b)
+    for entity in SCHEMA_ENTITIES:
+        na, va = series(ra[entity])
+        nb, vb = series(rb[entity])
+        assert np.array_equal(na, nb) and np.array_equal(va, vb)
+
+
+def test_derived_norms_and_workspace_are_decimated_but_exact(recording) -> None:
+    path, samples = recording
+    rows = read_back(path)
+    a = samples_to_array(samples)
+    ns, f_norm = series(rows["derived/f_norm"])
+    idx = np.arange(0, len(a), 4)
+    np.testing.assert_array_equal(ns, sim_time_ns(a[idx, 0]))
+    expected = np.hypot(a[idx, FIELDS.index("fx")], a[idx, FIELDS.index("fy")])
+    assert np.array_equal(f_norm[:, 0], expected)
+    strips = sorted(
+        (r for r in rows["workspace/paths/p"] if not r["_static"]), key=lambda r: r["_ns"]
+    )
+    assert len(strips) == 4  # one per batch sent: 3 x 200 appended, then 637 at once
+    points = [np.array(r["LineStrips2D:strips"][0]) for r in strips]
+    for before, after in zip(points, points[1:], strict=False):
+        assert np.array_equal(before[-1], after[0])  # each strip joins the previous one
+    assert np.allclose(points[-1][-1], a[-1, 1:3], rtol=1e-6, atol=1e-12)  # float32
+    assert strips[-1]["_ns"] == sim_time_ns(a[-1, 0])
+
+
+def test_close_is_idempotent_and_leaves_a_complete_file(tmp_path: Path) -> None:
+    path = tmp_path / "closed.rrd"
+    tel = Telemetry(record=path, settings=SETTINGS)
+    tel.extend(synthetic(50))  # below the batch size: sent by close()
+    tel.close()
+    tel.close()
+    tel.extend(synthetic(50))  # after close: ignored, no error
+    tel.flush()
+    assert tel.closed
+    reader = rr.chunk.RrdReader(path)
+    assert len(reader.recordings()) == 1
+    assert reader.store() is not None  # the footer (manifest) was written
+    assert len(series(read_back(path)["signals/p"])[0]) == 50
+
+
+def test_without_sinks_nothing_is_kept(tmp_path: Path) -> None:
+    tel = Telemetry(settings=SETTINGS)
+    assert not tel.enabled
+    tel.extend(synthetic(2000))
+    tel.trial_start(0.0)
+    tel.trial_end(0.5, {"T": 0.4})
+    tel.close()
+    assert tel._buf == [] and tel._pending == []
+
+
+def test_a_flusher_thread_sends_without_the_caller_flushing(tmp_path: Path) -> None:
+    path = tmp_path / "thread.rrd"
+    tel = Telemetry(record=path, settings=SETTINGS, flush_interval_s=0.02)
+    try:
+        tel.extend(synthetic(30))
+        for _ in range(200):
+            if not tel._buf and not tel._pending:
+                break
+            time.sleep(0.01)
+        assert not tel._buf and not tel._pending
+    finally:
+        tel.close()
+    assert len(series(read_back(path)["signals/p"])[0]) == 30
+
+
+def test_two_sessions_in_one_process_keep_their_own_recordings(tmp_path: Path) -> None:
+    a, b = tmp_path / "a.rrd", tmp_path / "b.rrd"
+    ta = Telemetry(record=a, settings=SETTINGS)
+    tb = Telemetry(record=b, settings={**SETTINGS, "setting": "C3"})
+    ta.extend(synthetic(100, seed=1))
+    tb.extend(synthetic(300, seed=2))
+    ta.close()
+    tb.close()
+    assert len(series(read_back(a)["signals/f"])[0]) == 100
+    assert len(series(read_back(b)["signals/f"])[0]) == 300
+    assert read_back(b)["session"][0]["setting"] == ["C3"]
+
+
+def test_invalid_arguments_are_rejected() -> None:
+    with pytest.raises(ValueError, match="live"):
+        Telemetry(live="browser")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="flush_rows"):
+        Telemetry(flush_rows=0)
+    with pytest.raises(ValueError, match="flush_interval_s"):
+        Telemetry(flush_interval_s=0.0)
+    tel = Telemetry()
+    with pytest.raises(ValueError, match="shape"):
+        tel.extend_array(np.zeros((3, 4)))

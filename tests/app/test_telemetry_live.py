@@ -1,0 +1,144 @@
+"""Live telemetry: the gRPC server and the web viewer answer on 127.0.0.1 only."""
+
+from __future__ import annotations
+
+import socket
+import time
+import urllib.parse
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+from app.telemetry import Telemetry, start_web_viewer, stop_shared_web_viewers
+from tests.app.test_telemetry import SETTINGS, read_back, series, synthetic
+
+
+def listening_addresses(port: int) -> set[str]:
+    """Local addresses (hex, as in /proc/net/tcp*) of the sockets listening on port."""
+    found = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        try:
+            lines = Path(table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            local, state = line.split()[1], line.split()[3]
+            addr, hex_port = local.split(":")
+            if state == "0A" and int(hex_port, 16) == port:  # 0A = LISTEN
+                found.add(addr)
+    return found
+
+
+LOOPBACK_V4 = "0100007F"  # 127.0.0.1, little-endian hex
+
+
+def non_loopback_address() -> str | None:
+    """An IPv4 address of this machine that is not loopback, if it has one."""
+    try:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            s.connect(("192.0.2.1", 9))  # no packet is sent for a UDP connect
+            addr = s.getsockname()[0]
+    except OSError:
+        return None
+    return None if addr.startswith("127.") else addr
+
+
+def port_of(url: str) -> int:
+    return int(urllib.parse.urlsplit(url.replace("rerun+http", "http")).port)
+
+
+def connects(host: str, port: int) -> bool:
+    try:
+        with socket.create_connection((host, port), timeout=1.0):
+            return True
+    except OSError:
+        return False
+
+
+def wait_for(host: str, port: int, timeout: float = 15.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if connects(host, port):
+            return
+        time.sleep(0.1)
+    raise AssertionError(f"nothing answers on {host}:{port}")
+
+
+def assert_loopback_only(port: int) -> None:
+    assert listening_addresses(port) == {LOOPBACK_V4}, listening_addresses(port)
+    assert connects("127.0.0.1", port)
+    other = non_loopback_address()
+    if other is not None:
+        assert not connects(other, port), f"{other}:{port} answered"
+
+
+def test_grpc_server_and_file_at_once_bind_loopback_only(tmp_path: Path) -> None:
+    path = tmp_path / "live.rrd"
+    tel = Telemetry(record=path, live="grpc", settings=SETTINGS, server_memory_limit="32MiB")
+    try:
+        assert tel.grpc_uri is not None and tel.grpc_uri.startswith("rerun+http://127.0.0.1:")
+        port = port_of(tel.grpc_uri)
+        wait_for("127.0.0.1", port)
+        assert_loopback_only(port)
+        tel.extend(synthetic(500))
+    finally:
+        tel.close()
+    # the file sink recorded everything while the server was serving
+    assert len(series(read_back(path)["signals/p"])[0]) == 500
+    # closing the recording shuts the server down
+    deadline = time.monotonic() + 5
+    while connects("127.0.0.1", port) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not connects("127.0.0.1", port)
+
+
+def test_web_viewer_is_served_from_the_wheel_on_loopback_only() -> None:
+    tel = Telemetry(live="web", settings=SETTINGS)
+    try:
+        url = tel.viewer_url
+        assert url is not None and url.startswith("http://127.0.0.1:")
+        query = urllib.parse.parse_qs(urllib.parse.urlsplit(url).query)
+        assert query["url"] == [tel.grpc_uri]  # the link opens this session's stream
+        web_port = urllib.parse.urlsplit(url).port
+        wait_for("127.0.0.1", web_port)
+        with urllib.request.urlopen(url, timeout=10) as response:
+            assert response.status == 200
+            assert b"<html" in response.read(4096).lower()
+        assert_loopback_only(web_port)
+        assert_loopback_only(port_of(tel.grpc_uri))
+        # a second session in the same process shares the web viewer
+        other = Telemetry(live="web", settings=SETTINGS)
+        try:
+            assert urllib.parse.urlsplit(other.viewer_url).port == web_port
+            assert other.grpc_uri != tel.grpc_uri
+        finally:
+            other.close()
+    finally:
+        tel.close()
+        stop_shared_web_viewers()
+    assert not connects("127.0.0.1", web_port)
+
+
+def test_web_viewer_process_stops_cleanly() -> None:
+    viewer = start_web_viewer()
+    try:
+        port = urllib.parse.urlsplit(viewer.url).port
+        wait_for("127.0.0.1", port)
+        assert viewer.running()
+    finally:
+        viewer.stop()
+    assert not viewer.running()
+
+
+@pytest.mark.parametrize("host", ["127.0.0.1"])
+def test_explicit_host_and_port_are_used(host: str) -> None:
+    with socket.socket() as s:
+        s.bind((host, 0))
+        port = s.getsockname()[1]
+    tel = Telemetry(live="grpc", host=host, grpc_port=port)
+    try:
+        assert tel.grpc_uri == f"rerun+http://{host}:{port}/proxy"
+        wait_for(host, port)
+    finally:
+        tel.close()
