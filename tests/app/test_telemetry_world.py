@@ -1,0 +1,131 @@
+"""A real headless world run, recorded and read back: the file holds the world's samples."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from app.telemetry import (
+    SATURATED,
+    SIGNALS,
+    TAU,
+    WorldFeed,
+    recorder_for_world,
+    settings_of,
+    sim_time_ns,
+)
+from scenes.presets import get_setting
+from scenes.sample import FIELDS, samples_to_array
+from scenes.scripted import ScriptedHand, run_trial
+from scenes.world import make_world
+from tests.app.test_telemetry import read_back, series
+
+
+def assert_recorded(rows: dict, samples: list) -> None:
+    a = samples_to_array(samples)
+    for entity, (cx, cy) in SIGNALS.items():
+        ns, values = series(rows[entity])
+        np.testing.assert_array_equal(ns, sim_time_ns(a[:, 0]))
+        assert np.array_equal(values, a[:, [FIELDS.index(cx), FIELDS.index(cy)]]), entity
+    ns, sat = series(rows[SATURATED])
+    assert np.array_equal(sat[:, 0], a[:, FIELDS.index("saturated")])
+
+
+def test_a_headless_trial_is_recorded_exactly(tmp_path: Path) -> None:
+    path = tmp_path / "trial.rrd"
+    world = make_world(experiment="III", setting="C2", seed=0, driver=ScriptedHand())
+    tel = recorder_for_world(world, path=path, scene="experiment III")
+    try:
+        result, samples = run_trial(world, target=1)
+        tel.log_samples(samples)
+        tel.log_trial(result)
+    finally:
+        tel.close()
+    rows = read_back(path)
+    assert_recorded(rows, samples)
+    assert TAU not in rows  # point tool: no joints
+    a = samples_to_array(samples)
+    assert a[:, FIELDS.index("saturated")].any()  # the run did saturate: a real signal
+    assert np.abs(a[:, FIELDS.index("fx")]).max() <= 1.0 + 1e-12  # |f| <= F
+
+    session = rows["session"][0]
+    assert session["_static"]
+    expected = settings_of(world, "experiment III")
+    assert {k: session[k][0] for k in expected} == expected
+    assert expected["device"] == "B" and expected["controller"] == "psmc"
+
+    trials = sorted(rows["trials"], key=lambda r: r["_ns"])
+    assert [r["event"][0] for r in trials] == ["start", "end"]
+    assert trials[0]["_ns"] == sim_time_ns(result.t_start)
+    assert trials[1]["_ns"] == sim_time_ns(result.t_end)
+    assert trials[0]["target"] == [1]
+    for key, value in result.metrics().items():
+        assert trials[1][key] == [value]
+
+
+def test_a_session_listener_records_setting_changes_and_trials(tmp_path: Path) -> None:
+    path = tmp_path / "session.rrd"
+    world = make_world(experiment="III", setting="C2", seed=3, driver=ScriptedHand())
+    tel = recorder_for_world(world, path=path, scene="positioning", flush_interval_s=0.05)
+    feed = WorldFeed(tel, lambda: world, scene="positioning")
+    samples = []
+    try:
+        world.start_trial(0)
+        for _ in range(1000):  # batches of 8 samples (5 s), as a real-time session steps
+            batch = world.run(8)
+            samples += batch
+            feed(batch)
+            if len(world.results) == 1 and world.setting.name == "C2":
+                t_change = world.t
+                world.set_setting(get_setting("B", "C3", "III"))
+    finally:
+        tel.close()
+    assert world.results, "the trial did not finish"
+    rows = read_back(path)
+    assert_recorded(rows, samples)
+    changes = rows["session/changes"]
+    assert len(changes) == 1
+    assert changes[0]["_ns"] == sim_time_ns(t_change)
+    assert changes[0]["setting"] == ["C3"]
+    events = [r["event"][0] for r in sorted(rows["trials"], key=lambda r: r["_ns"])]
+    assert events == ["start", "end"]
+
+
+def test_recordings_of_the_same_seed_are_identical(tmp_path: Path) -> None:
+    values = []
+    for i in range(2):
+        path = tmp_path / f"run{i}.rrd"
+        world = make_world(experiment="IV", setting="C2", seed=7, driver=ScriptedHand())
+        tel = recorder_for_world(world, path=path)
+        try:
+            world.start_trial()
+            tel.log_samples(world.run(3000))
+        finally:
+            tel.close()
+        values.append({e: series(read_back(path)[e]) for e in (*SIGNALS, SATURATED)})
+    for entity in values[0]:
+        for x, y in zip(values[0][entity], values[1][entity], strict=True):
+            assert np.array_equal(x, y), entity
+
+
+@pytest.mark.parametrize("experiment", ["I", "II"])
+def test_a_linkage_run_records_joint_torques(tmp_path: Path, experiment: str) -> None:
+    try:
+        world = make_world(experiment=experiment, setting="C2", seed=0, driver=ScriptedHand())
+    except ModuleNotFoundError as exc:  # the five-bar is not built yet
+        pytest.skip(f"device A not available: {exc}")
+    path = tmp_path / "linkage.rrd"
+    tel = recorder_for_world(world, path=path)
+    try:
+        world.start_trial()
+        samples = world.run(2000)
+        tel.log_samples(samples)
+    finally:
+        tel.close()
+    rows = read_back(path)
+    assert_recorded(rows, samples)
+    a = samples_to_array(samples)
+    ns, tau = series(rows[TAU])
+    assert np.array_equal(tau, a[:, [FIELDS.index("tau1"), FIELDS.index("tau2")]])
