@@ -1,0 +1,300 @@
+"""Device A of the paper: the five-bar parallel linkage, its parameters and kinematics.
+
+World frame (m, rad, counter-clockwise positive): x to the right, y away
+from the bases. The two actuated base joints sit *behind* the workspace at
+`(-d/2, y_b)` and `(+d/2, y_b)` with `y_b < 0`; the workspace origin (0, 0)
+is where the paper quotes inertia and friction, so the spec's coordinates
+(P_c = (0, -0.05) m, the Lissajous centred at (0, -0.06) m) are used as is.
+
+Joint angles:
+    q1, q2   absolute angles of the left / right proximal link from +x (actuated)
+    q3, q4   angles of the left / right distal link relative to its proximal
+             link (passive elbows)
+Working mode: elbows out (left elbow left of the left base, right elbow
+right of the right base) and the tool on the far side of the elbows
+(larger y). The pinocchio model is two RZ-RZ branches, joint order
+(q1, q3, q2, q4), with one tool frame at the tip of each branch; the loop
+closes where the two tips coincide.
+
+The hot path (`fk`, `jacobian`) uses pure-Python floats plus two pinocchio
+frame Jacobians: numpy on 2-vectors costs microseconds per call.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+Vec2 = tuple[float, float]
+Mat2 = tuple[tuple[float, float], tuple[float, float]]
+
+_DEG = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class FiveBarConfig:
+    """Every number of device A. SI units; angles in rad.
+
+    Geometry: the rectangle x in [-0.27, 0.27], y in [-0.23, 0.12] m (the
+    Experiment II Lissajous and both orientations of the Experiment I
+    triangle plus 2 cm) lies inside the end stops, which add 3 deg per
+    joint. Everywhere inside the stops each elbow is at least 19 deg from
+    folded or stretched (type-1 singularity) and the two distal links at
+    least 57 deg from collinear (type-2). The link lengths also set the
+    anisotropy of the tool inertia at the origin (motor inertia alone would
+    give 2.7 : 1 in x : y; the links bring it to 3.0 : 1.3).
+    """
+
+    proximal_length: float = 0.625  # L1, base joint to elbow, m
+    distal_length: float = 0.80  # L2, elbow to tool, m
+    base_spacing: float = 0.15  # d, distance between the two base joints, m
+    base_y: float = -0.55  # y_b, y of both base joints (behind the workspace), m
+
+    # Mass properties. Links are uniform rods; the grip is a point mass at
+    # the tool on the left distal link. `motor_inertia` is the reflected
+    # rotor + harmonic-drive inertia on each base joint (I_rotor * ratio^2).
+    proximal_mass: float = 0.8  # kg, each proximal link
+    distal_mass: float = 0.17  # kg, each distal link
+    tool_mass: float = 0.1  # kg, grip at the tool
+    motor_inertia: float = 0.225  # kg m^2, reflected, each actuated joint
+
+    # Static (Coulomb) friction torque of base joint i as a function of its
+    # angle: mean_i + ripple_i * cos(2 pi (q_i - q_i0) / period), where q_i0
+    # is the joint angle with the tool at the origin. Values at the origin
+    # give ~16 N at the tool to turn one joint and ~22 N for both; the torque
+    # stays above the 7 N m limit of the presets everywhere.
+    friction_mean: Vec2 = (8.4, 9.3)  # N m
+    friction_ripple: Vec2 = (-0.6, 0.8)  # N m (amplitude, signed)
+    friction_period: float = 40.0 * _DEG  # rad of joint angle
+
+    # End stops (physical, pymunk RotaryLimitJoint): base joint absolute
+    # angles and elbow relative angles, (min, max) in rad.
+    q1_limits: Vec2 = (130.0 * _DEG, 228.0 * _DEG)
+    q2_limits: Vec2 = (-48.0 * _DEG, 50.0 * _DEG)
+    q3_limits: Vec2 = (-161.0 * _DEG, -114.0 * _DEG)
+    q4_limits: Vec2 = (114.0 * _DEG, 161.0 * _DEG)
+
+    # Encoder quantization of the base joints (motor encoder 1000 lines x4
+    # behind a 100:1 harmonic drive); 0 turns quantization off.
+    encoder_resolution: float = 2.0 * math.pi / 400_000.0  # rad per count
+
+    # Pivot-joint error correction of the pymunk loop: tiny, so the closure
+    # neither drifts nor gets pulled with a spring (see design.md).
+    error_bias: float = 1e-60  # fraction of error left after 1 s
+    solver_iterations: int = 10  # pymunk Space.iterations
+
+    T: float = 0.001  # sample interval, s
+
+    def __post_init__(self) -> None:
+        for name in (
+            "proximal_length",
+            "distal_length",
+            "base_spacing",
+            "proximal_mass",
+            "distal_mass",
+            "T",
+            "friction_period",
+        ):
+            v = getattr(self, name)
+            if not (v > 0.0 and math.isfinite(v)):
+                raise ValueError(f"{name} must be finite and > 0, got {v!r}")
+        for name in ("tool_mass", "motor_inertia", "encoder_resolution"):
+            v = getattr(self, name)
+            if not (v >= 0.0 and math.isfinite(v)):
+                raise ValueError(f"{name} must be finite and >= 0, got {v!r}")
+        for name in ("q1_limits", "q2_limits", "q3_limits", "q4_limits"):
+            lo, hi = getattr(self, name)
+            if not lo < hi:
+                raise ValueError(f"{name} must be (min, max) with min < max, got {(lo, hi)!r}")
+
+
+class FiveBarKinematics:
+    """Closed-form assembly + pinocchio Jacobians and inertia of the five-bar."""
+
+    def __init__(self, config: FiveBarConfig | None = None) -> None:
+        self.config = c = config or FiveBarConfig()
+        self._l1 = c.proximal_length
+        self._l2 = c.distal_length
+        self._ax1 = -0.5 * c.base_spacing
+        self._ax2 = 0.5 * c.base_spacing
+        self._ay = c.base_y
+        self.model, self.tip_frames = _build_model(c)
+        self.data = self.model.createData()
+        self._world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+    # -- positions ---------------------------------------------------------
+    def base_points(self) -> tuple[Vec2, Vec2]:
+        """Left and right base joint (m)."""
+        return (self._ax1, self._ay), (self._ax2, self._ay)
+
+    def elbows(self, q1: float, q2: float) -> tuple[Vec2, Vec2]:
+        """Left and right elbow (m) for base angles q1, q2 (rad)."""
+        l1 = self._l1
+        return (
+            (self._ax1 + l1 * math.cos(q1), self._ay + l1 * math.sin(q1)),
+            (self._ax2 + l1 * math.cos(q2), self._ay + l1 * math.sin(q2)),
+        )
+
+    def fk(self, q1: float, q2: float) -> Vec2:
+        """Tool position (m) in the working mode; ValueError if it cannot assemble."""
+        (e1x, e1y), (e2x, e2y) = self.elbows(q1, q2)
+        vx = e2x - e1x
+        vy = e2y - e1y
+        ll = vx * vx + vy * vy
+        h2 = self._l2 * self._l2 / ll - 0.25
+        if not h2 > 0.0:
+            raise ValueError(f"five-bar cannot assemble at q = ({q1!r}, {q2!r})")
+        h = math.sqrt(h2)  # height over |E1E2|, tool on the left normal of E1->E2
+        return (0.5 * (e1x + e2x) - h * vy, 0.5 * (e1y + e2y) + h * vx)
+
+    def passive(self, q1: float, q2: float) -> Vec2:
+        """Elbow angles (q3, q4) in (-pi, pi] that close the loop (rad)."""
+        px, py = self.fk(q1, q2)
+        (e1x, e1y), (e2x, e2y) = self.elbows(q1, q2)
+        return (
+            _wrap(math.atan2(py - e1y, px - e1x) - q1),
+            _wrap(math.atan2(py - e2y, px - e2x) - q2),
+        )
+
+    def full_q(self, q1: float, q2: float) -> np.ndarray:
+        """Pinocchio configuration (q1, q3, q2, q4) of the closed loop."""
+        q3, q4 = self.passive(q1, q2)
+        return np.array((q1, q3, q2, q4))
+
+    def ik(self, x: float, y: float) -> Vec2:
+        """Base angles (q1, q2) putting the tool at (x, y) in the working mode."""
+        l1, l2 = self._l1, self._l2
+        out = []
+        for ax, sign in ((self._ax1, 1.0), (self._ax2, -1.0)):
+            dx, dy = x - ax, y - self._ay
+            r = math.hypot(dx, dy)
+            c = (l1 * l1 + r * r - l2 * l2) / (2.0 * l1 * r) if r > 0.0 else 2.0
+            if not -1.0 <= c <= 1.0:
+                raise ValueError(f"({x!r}, {y!r}) m is out of reach of the five-bar")
+            out.append(math.atan2(dy, dx) + sign * math.acos(c))
+        return out[0], out[1]
+
+    def within_limits(self, q1: float, q2: float) -> bool:
+        """True when (q1, q2) and the elbows it implies are inside the end stops."""
+        c = self.config
+        try:
+            q3, q4 = self.passive(q1, q2)
+        except ValueError:
+            return False
+        return all(
+            lo <= v <= hi
+            for v, (lo, hi) in (
+                (q1, c.q1_limits),
+                (q2, c.q2_limits),
+                (q3, c.q3_limits),
+                (q4, c.q4_limits),
+            )
+        )
+
+    # -- pinocchio ---------------------------------------------------------
+    def branch_tips(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tips of the left and right branch (x, y) for a full configuration q."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        f1, f2 = self.tip_frames
+        return (
+            self.data.oMf[f1].translation[:2].copy(),
+            self.data.oMf[f2].translation[:2].copy(),
+        )
+
+    def closure_residual(self, q: np.ndarray) -> np.ndarray:
+        """Left tip minus right tip (m): zero when the loop is closed."""
+        t1, t2 = self.branch_tips(q)
+        return t1 - t2
+
+    def _s_and_j1(self, q1: float, q2: float) -> tuple[list[list[float]], list[list[float]]]:
+        """Passive-joint map S (dq_p = S dq_a) and the left tip Jacobian rows."""
+        m, d = self.model, self.data
+        f1, f2 = self.tip_frames
+        qf = self.full_q(q1, q2)
+        pin.computeJointJacobians(m, d, qf)
+        pin.updateFramePlacements(m, d)
+        j1 = pin.getFrameJacobian(m, d, f1, self._world)[:2].tolist()
+        j2 = pin.getFrameJacobian(m, d, f2, self._world)[:2].tolist()
+        # Jc = J_tip1 - J_tip2, columns (q1, q3, q2, q4); split actuated / passive.
+        ca00, ca01 = j1[0][0], -j2[0][2]
+        ca10, ca11 = j1[1][0], -j2[1][2]
+        cp00, cp01 = j1[0][1], -j2[0][3]
+        cp10, cp11 = j1[1][1], -j2[1][3]
+        det = cp00 * cp11 - cp01 * cp10
+        if det == 0.0:
+            raise ValueError(f"five-bar is singular at q = ({q1!r}, {q2!r})")
+        # S = -Jc_p^-1 Jc_a
+        i00, i01, i10, i11 = cp11 / det, -cp01 / det, -cp10 / det, cp00 / det
+        s = [
+            [-(i00 * ca00 + i01 * ca10), -(i00 * ca01 + i01 * ca11)],
+            [-(i10 * ca00 + i11 * ca10), -(i10 * ca01 + i11 * ca11)],
+        ]
+        return s, j1
+
+    def jacobian(self, q1: float, q2: float) -> Mat2:
+        """2x2 actuated-joint Jacobian (tool velocity = J (q1', q2')), m/rad.
+
+        J = J1_a + J1_p S, S = -Jc_p^-1 Jc_a, Jc = J_tip1 - J_tip2 (pinocchio,
+        LOCAL_WORLD_ALIGNED), J1 the left branch's tip Jacobian.
+        """
+        s, j1 = self._s_and_j1(q1, q2)
+        # J1_a = [[j1[.][0], 0]], J1_p = [[j1[.][1], 0]] (left branch only)
+        return (
+            (j1[0][0] + j1[0][1] * s[0][0], j1[0][1] * s[0][1]),
+            (j1[1][0] + j1[1][1] * s[0][0], j1[1][1] * s[0][1]),
+        )
+
+    def joint_inertia(self, q1: float, q2: float) -> np.ndarray:
+        """2x2 inertia of the closed chain in the actuated joints, kg m^2.
+
+        W^T M W with M the pinocchio CRBA of the open tree (reflected motor
+        inertia as armature) and W = d(q1, q3, q2, q4)/d(q1, q2).
+        """
+        s, _ = self._s_and_j1(q1, q2)
+        qf = self.full_q(q1, q2)
+        mm = pin.crba(self.model, self.data, qf)
+        mm = np.triu(mm) + np.triu(mm, 1).T
+        w = np.array([[1.0, 0.0], s[0], [0.0, 1.0], s[1]])
+        return w.T @ mm @ w
+
+    def tool_inertia(self, q1: float, q2: float) -> np.ndarray:
+        """2x2 operational-space inertia at the tool, kg: J^-T (W^T M W) J^-1."""
+        j_inv = np.linalg.inv(np.array(self.jacobian(q1, q2)))
+        return j_inv.T @ self.joint_inertia(q1, q2) @ j_inv
+
+    def tool_inertia_at(self, x: float, y: float) -> np.ndarray:
+        """`tool_inertia` with the tool at (x, y) m."""
+        return self.tool_inertia(*self.ik(x, y))
+
+
+def _wrap(a: float) -> float:
+    return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
+
+
+def _rod(mass: float, length: float) -> pin.Inertia:
+    """Uniform rod along local x from the joint: COM at length/2."""
+    izz = mass * length * length / 12.0
+    return pin.Inertia(mass, np.array([0.5 * length, 0.0, 0.0]), np.diag([0.0, izz, izz]))
+
+
+def _build_model(c: FiveBarConfig) -> tuple[pin.Model, tuple[int, int]]:
+    model = pin.Model()
+    tips = []
+    for side, bx in (("left", -0.5 * c.base_spacing), ("right", 0.5 * c.base_spacing)):
+        base = pin.SE3(np.eye(3), np.array([bx, c.base_y, 0.0]))
+        ja = model.addJoint(0, pin.JointModelRZ(), base, f"{side}_base")
+        model.appendBodyToJoint(ja, _rod(c.proximal_mass, c.proximal_length), pin.SE3.Identity())
+        elbow = pin.SE3(np.eye(3), np.array([c.proximal_length, 0.0, 0.0]))
+        jp = model.addJoint(ja, pin.JointModelRZ(), elbow, f"{side}_elbow")
+        model.appendBodyToJoint(jp, _rod(c.distal_mass, c.distal_length), pin.SE3.Identity())
+        tip = pin.SE3(np.eye(3), np.array([c.distal_length, 0.0, 0.0]))
+        if side == "left" and c.tool_mass > 0.0:
+            grip = pin.Inertia(c.tool_mass, tip.translation, np.zeros((3, 3)))
+            model.appendBodyToJoint(jp, grip, pin.SE3.Identity())
+        tips.append(model.addFrame(pin.Frame(f"{side}_tip", jp, tip, pin.FrameType.OP_FRAME)))
+    # Reflected motor inertia on the actuated joints (q index 0 and 2).
+    model.armature = np.array([c.motor_inertia, 0.0, c.motor_inertia, 0.0])
+    return model, (tips[0], tips[1])
