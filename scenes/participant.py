@@ -1,0 +1,370 @@
+"""A virtual participant: a driver that moves the hand like a person would.
+
+It sees only what a participant sees (the target or the red dot, the blue
+tool dot with a visual delay) and knows the protocol (home, targets, the
+drawn Lissajous path, the start beep). It never reads the controller or the
+setting: the same model runs every setting C0-C5.
+
+Body (scenes/hand.py). The motor command is a pointer r(t) (an equilibrium
+point, Feldman 1986; Flash 1987). The hand x follows r through the
+neuromuscular lag, a critically damped second-order lag of time constant
+tau_s = tau_n / 2, so the low-frequency delay 2 tau_s equals the identified
+neuromuscular lag tau_n (0.05-0.14 s, Kikuuwe et al. 2008, Sec. II):
+
+    x'' = (r - x) / tau_s^2 - 2 x' / tau_s
+
+and holds the tool p through the arm/grip impedance (a firm grip):
+
+    h = h_max sat( (k_g (x - p) + b_g (x' - p')) / h_max )
+
+with k_g, b_g the device's hand defaults times a per-participant factor
+(hand endpoint stiffness a few hundred N/m, Mussa-Ivaldi, Hogan & Bizzi 1985;
+endpoint viscosity ~5-20 N s/m, Tsuji et al. 1995).
+
+Positioning (Exp. I, III). A reaction time t_r after the start beep
+(choice reaction, Hick 1952) the pointer makes a minimum-jerk primary
+sub-movement (Flash & Hogan 1985) of duration d_1 (Fitts 1954, scaled by the
+index of difficulty ID = log2(2 A / W) relative to Exp. III), aimed with a
+gain a_g <= 1 (primary movements undershoot, Elliott, Helsen & Chua 2001):
+
+    r(t) = r_0 + (r_1 - r_0) (10 u^3 - 15 u^4 + 6 u^5),  u = (t - t_0) / d
+
+    r_1 = r_0 + a_g (target - r_0) + n,   n ~ N(0, (c_e |r_1 - r_0| + s_0)^2 I)
+
+(signal-dependent endpoint noise, Harris & Wolpert 1998; Meyer et al. 1988).
+Visual feedback: the participant sees the tool tau_v late (visuomotor
+latency 0.10-0.18 s, Keele & Posner 1968; Saunders & Knill 2003). Once a
+sub-movement's plan is over and the seen tool has come to rest (seen speed
+< V_SETTLE, or after tau_v + MAX_EXTRA_WAIT), if the seen error
+e = target - p(t - tau_v) exceeds the visual threshold theta (a fraction of
+the clearance between the dots, (target diameter - tool diameter) / 2) a
+corrective minimum-jerk sub-movement of duration d_c starts from the last
+plan end, r_1' = r_1 + g e + n (same noise law). This makes the corrective
+sub-movements near the target (Crossman & Goodeve 1983; Meyer et al. 1988).
+
+Tracking (Exp. II, IV). Pursuit with the path drawn (Krendel & McRuer
+1960): the participant aims at where the dot will be, predicting the
+delay only in part (prediction limit 0 < beta < 1), and removes the seen
+error with an integrator at the crossover frequency w_c (crossover model,
+McRuer & Jex 1967: Y_p Y_c ~ w_c exp(-tau s) / s for a position plant):
+
+    r(t) = p_d(t - tau_v + beta (tau_v + tau_n)) + c(t)
+    c'   = w_c ( p_d(t - tau_v) - p(t - tau_v) )          (c = 0 at the start)
+
+Motor noise (both tasks): the pointer gets an Ornstein-Uhlenbeck noise of
+correlation time tau_o and stationary sd s_h (1 + |r'| / V_REF) per axis:
+postural drift / tremor at rest, growing with the planned speed
+(signal-dependent noise, Harris & Wolpert 1998).
+
+Every parameter is drawn per participant, uniformly from `RANGES`, by a
+numpy Generator; the same Generator then draws that participant's noise.
+Same seed, same participant, same movements.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+
+import numpy as np
+
+from .hand import HAND_DEFAULTS, HandParams
+
+# Seen speed below which the tool counts as at rest before a correction, m/s.
+V_SETTLE = 0.01
+# Longest extra wait for the tool to come to rest, beyond tau_v, s.
+MAX_EXTRA_WAIT = 0.3
+# Window over which the seen speed is estimated, s.
+SPEED_WINDOW = 0.02
+# Planned speed at which the motor noise has doubled, m/s.
+V_REF = 0.1
+# Index of difficulty log2(2 A / W) of Exp. III (A = 0.10 m, W = 0.005 m), bits.
+ID_REF = math.log2(2 * 0.10 / 0.005)
+# Noise is drawn in blocks of this many samples (cheap per step).
+_NOISE_BLOCK = 4096
+
+# name -> (low, high, unit, source). Uniform draws, one per participant.
+RANGES: dict[str, tuple[float, float, str, str]] = {
+    "reaction": (0.20, 0.35, "s", "choice reaction time, 3 targets (Hick 1952)"),
+    "lag": (0.05, 0.14, "s", "neuromuscular lag tau_n (Kikuuwe et al. 2008)"),
+    "visual_delay": (
+        0.10,
+        0.18,
+        "s",
+        "visuomotor feedback latency (Keele & Posner 1968; Saunders & Knill 2003)",
+    ),
+    "primary_duration": (
+        0.40,
+        0.70,
+        "s",
+        "primary sub-movement at ID 5.3 bits (Fitts 1954; Meyer et al. 1988)",
+    ),
+    "aim_gain": (0.92, 1.00, "-", "primary undershoot (Elliott, Helsen & Chua 2001)"),
+    "endpoint_noise": (
+        0.01,
+        0.03,
+        "-",
+        "endpoint sd / amplitude, signal-dependent (Harris & Wolpert 1998)",
+    ),
+    "noise_floor": (3e-5, 1e-4, "m", "endpoint sd of tiny corrections (modelling choice)"),
+    "correction_duration": (
+        0.15,
+        0.25,
+        "s",
+        "corrective sub-movement (Crossman & Goodeve 1983; Meyer et al. 1988)",
+    ),
+    "correction_gain": (0.8, 1.0, "-", "fraction of the seen error corrected (modelling choice)"),
+    "threshold": (0.5, 1.0, "-", "visual threshold / dot clearance (modelling choice)"),
+    "hold_noise": (5e-5, 1.5e-4, "m", "postural drift and tremor sd at rest (modelling choice)"),
+    "noise_time": (0.05, 0.2, "s", "correlation time of the motor noise (modelling choice)"),
+    "stiffness_factor": (
+        0.7,
+        1.4,
+        "-",
+        "grip/arm stiffness x device default (Mussa-Ivaldi, Hogan & Bizzi 1985)",
+    ),
+    "damping_factor": (0.7, 1.4, "-", "grip/arm damping x device default (Tsuji et al. 1995)"),
+    "prediction": (
+        0.8,
+        1.0,
+        "-",
+        "part of the delay predicted, predictable target (Magdaleno, Jex & Johnson 1970)",
+    ),
+    "crossover": (
+        0.5,
+        1.5,
+        "rad/s",
+        "crossover, lowered for a 0.2-0.3 s loop delay (McRuer & Jex 1967)",
+    ),
+}
+
+
+@dataclass(frozen=True)
+class ParticipantParams:
+    """One participant's parameters (units and sources in `RANGES`)."""
+
+    reaction: float = 0.27
+    lag: float = 0.1
+    visual_delay: float = 0.14
+    primary_duration: float = 0.55
+    aim_gain: float = 0.96
+    endpoint_noise: float = 0.02
+    noise_floor: float = 6e-5
+    correction_duration: float = 0.2
+    correction_gain: float = 0.9
+    threshold: float = 0.75
+    hold_noise: float = 1e-4
+    noise_time: float = 0.1
+    stiffness_factor: float = 1.0
+    damping_factor: float = 1.0
+    prediction: float = 0.9
+    crossover: float = 1.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"{f.name} must be a finite number >= 0, got {v!r}")
+        for name in ("lag", "primary_duration", "correction_duration", "noise_time"):
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"{name} must be > 0 s, got {getattr(self, name)!r}")
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+    def hand_params(self, device: str) -> HandParams:
+        """The hand of this participant on `device` ("A" or "B")."""
+        base = HAND_DEFAULTS.get(device, HandParams())
+        return HandParams(
+            stiffness=base.stiffness * self.stiffness_factor,
+            damping=base.damping * self.damping_factor,
+            force_cap=base.force_cap,
+            smoothing=self.lag / 2.0,
+        )
+
+
+def draw_params(rng: np.random.Generator) -> ParticipantParams:
+    """One participant's parameters, uniform within `RANGES` (in RANGES order)."""
+    return ParticipantParams(
+        **{name: float(rng.uniform(lo, hi)) for name, (lo, hi, _, _) in RANGES.items()}
+    )
+
+
+def participant_rng(seed: int, index: int) -> np.random.Generator:
+    """The Generator of participant `index` of a cohort seeded `seed` (independent streams)."""
+    return np.random.default_rng(np.random.SeedSequence([int(seed), int(index)]))
+
+
+def _min_jerk(u: float) -> tuple[float, float]:
+    """Normalized minimum-jerk position and d/du, clamped to [0, 1]."""
+    if u <= 0.0:
+        return 0.0, 0.0
+    if u >= 1.0:
+        return 1.0, 0.0
+    w = 1.0 - u
+    return u * u * u * (10.0 + u * (-15.0 + 6.0 * u)), 30.0 * u * u * w * w
+
+
+class VirtualParticipant:
+    """A driver `participant(world)` (see the module docstring for the model).
+
+    Reads only: world.t, world.task (phase, trial_time, home, targets, target,
+    geometry), world.device.position() (seen with a delay) and
+    world.device.name (to grip device A or B as a person would). Writes only
+    world.hand (grab, set_target, set_params). `submovements` counts the
+    sub-movements of the current trial (primary + corrections).
+    """
+
+    def __init__(self, params: ParticipantParams, rng: np.random.Generator) -> None:
+        self.params = params
+        self.rng = rng
+        self._hand = None
+        self._dt = 0.0
+        self._t_prev = math.nan
+        self._noise: list[float] = []
+        self._ni = 0
+        self._nx = self._ny = 0.0
+        self._beep = math.nan
+        self._xs: list[float] = []
+        self._ys: list[float] = []
+        self.submovements = 0
+        self._new_trial()
+
+    @classmethod
+    def from_seed(cls, seed: int, index: int = 0) -> VirtualParticipant:
+        rng = participant_rng(seed, index)
+        return cls(draw_params(rng), rng)
+
+    # -- per-trial state --------------------------------------------------------
+    def _new_trial(self) -> None:
+        self._sub: tuple[float, float, float, float, float, float] | None = None
+        self._plan_end = math.nan
+        self._cx = self._cy = 0.0
+        self._aim_prev: tuple[float, float] | None = None
+        self._curve: tuple[float, float, float, float, float] | None = None
+        self._xs.clear()
+        self._ys.clear()
+        self.submovements = 0
+
+    def _unit_noise(self) -> tuple[float, float]:
+        """Next step of a unit-variance Ornstein-Uhlenbeck pair (correlation time tau_o)."""
+        i = self._ni
+        if i >= len(self._noise):
+            self._noise = self.rng.standard_normal(2 * _NOISE_BLOCK).tolist()
+            i = 0
+        self._ni = i + 2
+        a, b = self._ou_a, self._ou_b
+        self._nx = nx = a * self._nx + b * self._noise[i]
+        self._ny = ny = a * self._ny + b * self._noise[i + 1]
+        return nx, ny
+
+    def _seen(self, delay: float) -> tuple[float, float]:
+        """Tool position `delay` s ago (the oldest one this trial if earlier)."""
+        n = len(self._xs)
+        i = max(0, n - 1 - int(round(delay / self._dt)))
+        return self._xs[i], self._ys[i]
+
+    # -- the driver -----------------------------------------------------------
+    def __call__(self, world) -> None:
+        hand, task = world.hand, world.task
+        if hand is not self._hand:
+            hand.set_params(**asdict(self.params.hand_params(world.device.name)))
+            self._hand = hand
+        t = world.t
+        if self._dt <= 0.0:
+            if self._t_prev == self._t_prev and t > self._t_prev:
+                self._dt = t - self._t_prev
+                a = math.exp(-self._dt / self.params.noise_time)
+                self._ou_a, self._ou_b = a, math.sqrt(1.0 - a * a)
+            else:
+                self._t_prev = t
+                if not hand.gripping:
+                    hand.grab(task.home)
+                return
+        if not hand.gripping:
+            hand.grab(task.home)
+        beep = getattr(task, "t_beep", math.inf)
+        if beep != self._beep:
+            self._beep = beep
+            self._new_trial()
+        x, y = world.device.position()
+        self._xs.append(x)
+        self._ys.append(y)
+        phase = task.phase
+        if phase == "reach":
+            rx, ry, speed = self._reach(task, task.trial_time(t))
+        elif phase == "track":
+            rx, ry, speed = self._track(task, task.trial_time(t))
+        else:
+            (rx, ry), speed = task.home, 0.0
+        nx, ny = self._unit_noise()
+        s = self.params.hold_noise * (1.0 + speed / V_REF)
+        hand.set_target(rx + s * nx, ry + s * ny)
+
+    # -- positioning ----------------------------------------------------------
+    def _submovement(self, t0: float, x0: float, y0: float, ex: float, ey: float, d: float):
+        """Plan a minimum-jerk sub-movement from (x0, y0) by (ex, ey) with endpoint noise."""
+        p = self.params
+        sd = p.endpoint_noise * math.hypot(ex, ey) + p.noise_floor
+        zx, zy = self.rng.standard_normal(2)
+        self._sub = (t0, x0, y0, x0 + ex + sd * zx, y0 + ey + sd * zy, d)
+        self._plan_end = t0 + d
+        self.submovements += 1
+
+    def _reach(self, task, tt: float) -> tuple[float, float, float]:
+        p = self.params
+        gx, gy = task.targets[task.target]
+        if self._sub is None:
+            hx, hy = task.home
+            if tt < p.reaction:
+                return hx, hy, 0.0
+            geo = task.geometry
+            amp = math.hypot(gx - hx, gy - hy)
+            d1 = p.primary_duration
+            if amp > 0.0 and geo.target_diameter > 0.0:
+                d1 *= max(math.log2(2.0 * amp / geo.target_diameter), 1.0) / ID_REF
+            self._submovement(tt, hx, hy, p.aim_gain * (gx - hx), p.aim_gain * (gy - hy), d1)
+        t0, x0, y0, x1, y1, d = self._sub
+        u = (tt - t0) / d
+        if u < 1.0:
+            a, da = _min_jerk(u)
+            return x0 + a * (x1 - x0), y0 + a * (y1 - y0), da * math.hypot(x1 - x0, y1 - y0) / d
+        # The plan is over: look (tau_v late) and correct if the dot is off the target.
+        waited = tt - self._plan_end
+        if waited < p.visual_delay:
+            return x1, y1, 0.0
+        sx, sy = self._seen(p.visual_delay)
+        ex, ey = gx - sx, gy - sy
+        geo = task.geometry
+        clearance = 0.5 * (geo.target_diameter - geo.tool_diameter)
+        theta = p.threshold * (clearance if clearance > 0.0 else geo.tolerance)
+        if ex * ex + ey * ey <= theta * theta:
+            return x1, y1, 0.0
+        if waited < p.visual_delay + MAX_EXTRA_WAIT:
+            qx, qy = self._seen(p.visual_delay + SPEED_WINDOW)
+            if math.hypot(sx - qx, sy - qy) > V_SETTLE * SPEED_WINDOW:
+                return x1, y1, 0.0  # the dot still moves: wait and see
+        g = p.correction_gain
+        self._submovement(tt, x1, y1, g * ex, g * ey, p.correction_duration)
+        return x1, y1, 0.0
+
+    # -- tracking -------------------------------------------------------------
+    def _track(self, task, tt: float) -> tuple[float, float, float]:
+        p = self.params
+        if self._curve is None:
+            g = task.geometry
+            self._curve = (g.A_x, g.A_y, g.B_y, g.W, g.duration)
+        A_x, A_y, B_y, W, dur = self._curve
+        tv = p.visual_delay
+        ta = min(max(tt - tv + p.prediction * (tv + p.lag), 0.0), dur)  # aimed-at time
+        ts = min(max(tt - tv, 0.0), dur)  # seen time
+        ax, ay = A_x * math.sin(W * ta), A_y * math.sin(2.0 * W * ta) + B_y
+        dx, dy = A_x * math.sin(W * ts), A_y * math.sin(2.0 * W * ts) + B_y
+        sx, sy = self._seen(tv)
+        k = p.crossover * self._dt
+        self._cx += k * (dx - sx)
+        self._cy += k * (dy - sy)
+        prev = self._aim_prev
+        speed = 0.0 if prev is None else math.hypot(ax - prev[0], ay - prev[1]) / self._dt
+        self._aim_prev = (ax, ay)
+        return ax + self._cx, ay + self._cy, speed
