@@ -22,6 +22,7 @@ import signal
 import sys
 import threading
 import time
+import warnings
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -31,6 +32,7 @@ if TYPE_CHECKING:  # viser is imported when serving, not when the CLI parses arg
 log = logging.getLogger(__name__)
 
 REFRESH_HZ = 30.0  # page redraws per second
+SWITCH_INTERVAL = 0.001  # GIL switch interval while serving, s
 # --scene NAME -> (device, task)
 SCENES = {
     "positioning": ("B", "positioning"),
@@ -124,6 +126,12 @@ class DemoServer:
         self.device, self.task = SCENES[scene]
         get_setting(self.device, setting, EXPERIMENT_OF[(self.device, self.task)])  # validate
         self.setting = setting
+        # The session threads must get the GIL within ~1 ms of waking, also
+        # while a page refresh or a viser callback runs (default: 5 ms).
+        sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL))
+        # A tab that closes mid-refresh gets one last frame queued on its dead
+        # connection; viser warns, nothing is wrong.
+        warnings.filterwarnings("ignore", message="Queued a .* on a closed connection")
         self.tabs: dict[int, TabApp] = {}
         self.session_hooks: list[Callable[[TabApp], None]] = []
         self.close_hooks: list[Callable[[TabApp], None]] = []

@@ -80,8 +80,10 @@ GRAB_RADIUS = 0.012  # grab area around the tool dot, m (the 4 mm dot is too sma
 FORCE_SCALE = 0.04  # arrow length per newton, m/N
 ARROW_MAX = 0.12  # longest arrow drawn, m
 TRAIL_SECONDS = 2.0  # fading trail length, s
+TRAIL_STILL = 2e-4  # a trail spanning less than this is not drawn, m
 PLOT_SECONDS = 4.0  # live plot window, s
 PLOT_PERIOD = 0.1  # wall time between plot updates, s
+STATUS_PERIOD = 0.25  # wall time between status-line updates, s
 BLUE, RED, ORANGE, GREEN = (30, 90, 255), (230, 30, 30), (255, 140, 0), (20, 160, 60)
 GREY, PURPLE, DARK = (120, 120, 120), (150, 60, 200), (60, 60, 60)
 
@@ -254,6 +256,7 @@ class Page:
         self._synced_hand = None
         self._grab_offset = (0.0, 0.0)
         self._last_plot = -math.inf
+        self._last_status = -math.inf
         self._beeps_done: set[int] = set()
         self._beep_n = 0
         self._error_shown: str | None = None
@@ -613,11 +616,14 @@ class Page:
             self._sync_panel(v)
             self._collect_results(v)
             self._draw_state(snap, v)
-            self._draw_status(snap, v)
+            if wall - self._last_status >= STATUS_PERIOD:
+                self._last_status = wall
+                self._draw_status(snap, v)
             self._countdown(v)
             if wall - self._last_plot >= PLOT_PERIOD:
                 self._last_plot = wall
                 self._draw_plots(snap)
+        self.client.flush()  # send now, not at the next 1/60 s message window
 
     def _sync_panel(self, v: WorldView) -> None:
         s = v.setting
@@ -696,14 +702,14 @@ class Page:
 
     def _draw_trail(self, snap: Snapshot) -> None:
         h = snap.history
-        self.n_trail.visible = self.gui_trail.value and len(h) >= 2
-        if not self.n_trail.visible:
-            return
-        t = h[:, 0]
-        keep = h[t >= t[-1] - TRAIL_SECONDS]
-        if len(keep) < 2:
-            return
         ix, iy = FIELDS.index("px"), FIELDS.index("py")
+        keep = h[h[:, 0] >= h[-1, 0] - TRAIL_SECONDS] if len(h) else h
+        moving = len(keep) >= 2 and (
+            np.ptp(keep[:, ix]) > TRAIL_STILL or np.ptp(keep[:, iy]) > TRAIL_STILL
+        )
+        self.n_trail.visible = bool(self.gui_trail.value and moving)
+        if not self.n_trail.visible:
+            return  # a tool at rest has no trail to draw (and costs no messages)
         pts = _polyline(keep[:, (ix, iy)], 0.0008).astype(np.float32)
         age = (keep[-1, 0] - keep[:, 0]) / TRAIL_SECONDS  # 0 newest .. 1 oldest
         a = np.clip(np.stack((age[:-1], age[1:]), axis=1), 0, 1)[..., None]

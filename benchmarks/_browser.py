@@ -1,0 +1,72 @@
+"""Shared by the serve benchmarks: a headless Chromium tab on a DemoServer."""
+
+from __future__ import annotations
+
+import contextlib
+import shutil
+import socket
+import tempfile
+import time
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextlib.contextmanager
+def demo_with_tab(**server_kwargs):
+    """Yield (server, tab, page): a DemoServer with one ready headless tab."""
+    from playwright.sync_api import sync_playwright
+
+    from app.serve import DemoServer
+
+    server = DemoServer(port=free_port(), verbose=False, **server_kwargs)
+    user_data = tempfile.mkdtemp(prefix="hg-bench-")
+    try:
+        with sync_playwright() as pw:
+            ctx = pw.chromium.launch_persistent_context(
+                user_data,
+                executable_path=CHROMIUM,
+                args=ARGS,
+                headless=True,
+                viewport={"width": 800, "height": 600},
+            )
+            try:
+                page = ctx.new_page()
+                page.goto(server.url + "/?fixedDpr=0.5")
+                end = time.monotonic() + 60
+                tab = None
+                while tab is None and time.monotonic() < end:
+                    for t in list(server.tabs.values()):
+                        if t.client.camera._state.image_width > 0:
+                            tab = t
+                    time.sleep(0.05)
+                if tab is None:
+                    raise RuntimeError("no tab connected within 60 s")
+                page.wait_for_function(
+                    "() => window.__viserMutable && window.__viserMutable.canvas && "
+                    "getComputedStyle(window.__viserMutable.canvas).opacity === '1'",
+                    timeout=60_000,
+                )
+                yield server, tab, page
+            finally:
+                ctx.close()
+    finally:
+        server.stop()
+        shutil.rmtree(user_data, ignore_errors=True)
