@@ -6,14 +6,15 @@ minimum-jerk path of `duration` s,
 
     r(t) = r0 + (r1 - r0) (10 u^3 - 15 u^4 + 6 u^5),  u = (t - t_r) / duration,
 
-then stays on the target. Tracking: the pointer follows the red dot `lag` s
+then stays on the target, corrected by what the eye sees: once the plan has
+ended, the pointer offset o integrates the remaining error,
+o' = k_c (target - p), as a person nudges a tool that the grip (or a
+sticky joint) left short. Tracking: the pointer follows the red dot `lag` s
 late (a pure pursuit). Between trials it holds the tool at home.
 The hand model (scenes/hand.py) turns the pointer into the human force.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 from .tasks import Positioning, Tracking
 
@@ -27,11 +28,23 @@ def min_jerk(u: float) -> float:
     return u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
 
 
-@dataclass(frozen=True)
 class ScriptedHand:
-    reaction: float = 0.2  # delay after the start beep, s
-    duration: float = 0.6  # reach duration, s
-    lag: float = 0.1  # pursuit lag when tracking, s
+    """A driver (`world.driver`): steers the hand's pointer target each sample."""
+
+    def __init__(
+        self,
+        reaction: float = 0.2,  # delay after the start beep, s
+        duration: float = 0.6,  # reach duration, s
+        lag: float = 0.1,  # pursuit lag when tracking, s
+        correction: float = 4.0,  # visual correction gain k_c, 1/s
+    ) -> None:
+        self.reaction, self.duration, self.lag, self.correction = (
+            reaction,
+            duration,
+            lag,
+            correction,
+        )
+        self.offset = (0.0, 0.0)  # pointer offset o, m
 
     def __call__(self, world) -> None:
         hand, task = world.hand, world.task
@@ -40,11 +53,19 @@ class ScriptedHand:
         t = world.t
         if task.phase == "reach" and isinstance(task, Positioning):
             (x0, y0), (x1, y1) = task.home, task.targets[task.target]
-            a = min_jerk((task.trial_time(t) - self.reaction) / self.duration)
-            hand.set_target(x0 + a * (x1 - x0), y0 + a * (y1 - y0))
+            u = (task.trial_time(t) - self.reaction) / self.duration
+            a = min_jerk(u)
+            ox, oy = self.offset
+            if u >= 1.0:
+                px, py = world.device.position()
+                k = self.correction * world.T
+                ox, oy = ox + k * (x1 - px), oy + k * (y1 - py)
+                self.offset = (ox, oy)
+            hand.set_target(x0 + a * (x1 - x0) + ox, y0 + a * (y1 - y0) + oy)
         elif task.phase == "track" and isinstance(task, Tracking):
             hand.set_target(*task.geometry.desired(task.trial_time(t) - self.lag))
         else:
+            self.offset = (0.0, 0.0)
             hand.set_target(*task.home)
 
 
