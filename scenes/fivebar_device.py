@@ -117,8 +117,7 @@ class FiveBarDevice:
     def _measure(self) -> None:
         if self._measured_key != self._k:
             q1, q2 = self.measured_joint_angles()
-            self._p_meas = self.kinematics.fk(q1, q2)
-            self._j_meas = self.kinematics.jacobian(q1, q2)
+            self._p_meas, self._j_meas = self.kinematics.measure(q1, q2)
             self._measured_key = self._k
 
     def measured_position(self) -> Vec2:
@@ -149,12 +148,18 @@ class FiveBarDevice:
         (fx, fy) is the robot force J^-T tau already contained in tau; it is
         not applied again.
         """
-        self._update_friction()
+        p0, p1 = self.proximal
+        m0, m1 = self.friction
+        m0.max_force = self.friction_torque(0, p0.angle)
+        m1.max_force = self.friction_torque(1, p1.angle)
         if tau is not None:
-            self.proximal[0].torque = tau[0]
-            self.proximal[1].torque = tau[1]
+            p0.torque = tau[0]
+            p1.torque = tau[1]
         if hx != 0.0 or hy != 0.0:
-            self.distal[0].apply_force_at_local_point(_to_local(self.distal[0], hx, hy), self._tip)
+            b = self.distal[0]
+            a = b.angle
+            cs, sn = math.cos(a), math.sin(a)
+            b.apply_force_at_local_point((cs * hx + sn * hy, cs * hy - sn * hx), self._tip)
         self.space.step(self.T)
         self._k += 1
 
@@ -197,11 +202,6 @@ class FiveBarDevice:
         m1, m2 = self.friction
         m1.max_force = self.friction_torque(0, self.proximal[0].angle)
         m2.max_force = self.friction_torque(1, self.proximal[1].angle)
-
-
-def _to_local(body: pymunk.Body, fx: float, fy: float) -> tuple[float, float]:
-    cs, sn = math.cos(body.angle), math.sin(body.angle)
-    return (cs * fx + sn * fy, -sn * fx + cs * fy)
 
 
 def _link(

@@ -138,26 +138,38 @@ class FiveBarKinematics:
             (self._ax2 + l1 * math.cos(q2), self._ay + l1 * math.sin(q2)),
         )
 
-    def fk(self, q1: float, q2: float) -> Vec2:
-        """Tool position (m) in the working mode; ValueError if it cannot assemble."""
-        (e1x, e1y), (e2x, e2y) = self.elbows(q1, q2)
-        vx = e2x - e1x
-        vy = e2y - e1y
-        ll = vx * vx + vy * vy
-        h2 = self._l2 * self._l2 / ll - 0.25
+    def assemble(self, q1: float, q2: float) -> tuple[float, float, float, float]:
+        """Close the loop for base angles q1, q2 (rad) in the working mode.
+
+        Returns (x, y, q3, q4): tool position (m) and elbow angles in
+        (-pi, pi] (rad). ValueError if the linkage cannot assemble.
+        """
+        l1, l2 = self._l1, self._l2
+        c1, s1, c2, s2 = math.cos(q1), math.sin(q1), math.cos(q2), math.sin(q2)
+        e1x, e1y = self._ax1 + l1 * c1, self._ay + l1 * s1
+        e2x, e2y = self._ax2 + l1 * c2, self._ay + l1 * s2
+        vx, vy = e2x - e1x, e2y - e1y
+        h2 = l2 * l2 / (vx * vx + vy * vy) - 0.25
         if not h2 > 0.0:
             raise ValueError(f"five-bar cannot assemble at q = ({q1!r}, {q2!r})")
-        h = math.sqrt(h2)  # height over |E1E2|, tool on the left normal of E1->E2
-        return (0.5 * (e1x + e2x) - h * vy, 0.5 * (e1y + e2y) + h * vx)
+        h = math.sqrt(h2)  # height over |E1E2|; the tool is on the left normal of E1->E2
+        x = 0.5 * (e1x + e2x) - h * vy
+        y = 0.5 * (e1y + e2y) + h * vx
+        # distal angle minus proximal angle, via atan2 of (cross, dot)
+        d1x, d1y, d2x, d2y = x - e1x, y - e1y, x - e2x, y - e2y
+        q3 = math.atan2(c1 * d1y - s1 * d1x, c1 * d1x + s1 * d1y)
+        q4 = math.atan2(c2 * d2y - s2 * d2x, c2 * d2x + s2 * d2y)
+        return x, y, q3, q4
+
+    def fk(self, q1: float, q2: float) -> Vec2:
+        """Tool position (m) in the working mode; ValueError if it cannot assemble."""
+        x, y, _, _ = self.assemble(q1, q2)
+        return (x, y)
 
     def passive(self, q1: float, q2: float) -> Vec2:
         """Elbow angles (q3, q4) in (-pi, pi] that close the loop (rad)."""
-        px, py = self.fk(q1, q2)
-        (e1x, e1y), (e2x, e2y) = self.elbows(q1, q2)
-        return (
-            _wrap(math.atan2(py - e1y, px - e1x) - q1),
-            _wrap(math.atan2(py - e2y, px - e2x) - q2),
-        )
+        _, _, q3, q4 = self.assemble(q1, q2)
+        return (q3, q4)
 
     def full_q(self, q1: float, q2: float) -> np.ndarray:
         """Pinocchio configuration (q1, q3, q2, q4) of the closed loop."""
@@ -209,12 +221,13 @@ class FiveBarKinematics:
         t1, t2 = self.branch_tips(q)
         return t1 - t2
 
-    def _s_and_j1(self, q1: float, q2: float) -> tuple[list[list[float]], list[list[float]]]:
+    def _s_and_j1(
+        self, q1: float, q2: float, q3: float, q4: float
+    ) -> tuple[tuple[tuple[float, float], tuple[float, float]], list[list[float]]]:
         """Passive-joint map S (dq_p = S dq_a) and the left tip Jacobian rows."""
         m, d = self.model, self.data
         f1, f2 = self.tip_frames
-        qf = self.full_q(q1, q2)
-        pin.computeJointJacobians(m, d, qf)
+        pin.computeJointJacobians(m, d, np.array((q1, q3, q2, q4)))
         pin.updateFramePlacements(m, d)
         j1 = pin.getFrameJacobian(m, d, f1, self._world)[:2].tolist()
         j2 = pin.getFrameJacobian(m, d, f2, self._world)[:2].tolist()
@@ -228,24 +241,32 @@ class FiveBarKinematics:
             raise ValueError(f"five-bar is singular at q = ({q1!r}, {q2!r})")
         # S = -Jc_p^-1 Jc_a
         i00, i01, i10, i11 = cp11 / det, -cp01 / det, -cp10 / det, cp00 / det
-        s = [
-            [-(i00 * ca00 + i01 * ca10), -(i00 * ca01 + i01 * ca11)],
-            [-(i10 * ca00 + i11 * ca10), -(i10 * ca01 + i11 * ca11)],
-        ]
+        s = (
+            (-(i00 * ca00 + i01 * ca10), -(i00 * ca01 + i01 * ca11)),
+            (-(i10 * ca00 + i11 * ca10), -(i10 * ca01 + i11 * ca11)),
+        )
         return s, j1
 
-    def jacobian(self, q1: float, q2: float) -> Mat2:
-        """2x2 actuated-joint Jacobian (tool velocity = J (q1', q2')), m/rad.
+    def measure(self, q1: float, q2: float) -> tuple[Vec2, Mat2]:
+        """Tool position (m) and actuated-joint Jacobian (m/rad) at base angles q1, q2.
 
         J = J1_a + J1_p S, S = -Jc_p^-1 Jc_a, Jc = J_tip1 - J_tip2 (pinocchio,
-        LOCAL_WORLD_ALIGNED), J1 the left branch's tip Jacobian.
+        LOCAL_WORLD_ALIGNED), J1 the left branch's tip Jacobian; tool
+        velocity = J (q1', q2'). One loop closure and one pinocchio pass.
         """
-        s, j1 = self._s_and_j1(q1, q2)
+        x, y, q3, q4 = self.assemble(q1, q2)
+        s, j1 = self._s_and_j1(q1, q2, q3, q4)
         # J1_a = [[j1[.][0], 0]], J1_p = [[j1[.][1], 0]] (left branch only)
-        return (
-            (j1[0][0] + j1[0][1] * s[0][0], j1[0][1] * s[0][1]),
-            (j1[1][0] + j1[1][1] * s[0][0], j1[1][1] * s[0][1]),
+        (s00, s01), _ = s
+        r0, r1 = j1
+        return (x, y), (
+            (r0[0] + r0[1] * s00, r0[1] * s01),
+            (r1[0] + r1[1] * s00, r1[1] * s01),
         )
+
+    def jacobian(self, q1: float, q2: float) -> Mat2:
+        """2x2 actuated-joint Jacobian (tool velocity = J (q1', q2')), m/rad; see `measure`."""
+        return self.measure(q1, q2)[1]
 
     def joint_inertia(self, q1: float, q2: float) -> np.ndarray:
         """2x2 inertia of the closed chain in the actuated joints, kg m^2.
@@ -253,8 +274,8 @@ class FiveBarKinematics:
         W^T M W with M the pinocchio CRBA of the open tree (reflected motor
         inertia as armature) and W = d(q1, q3, q2, q4)/d(q1, q2).
         """
-        s, _ = self._s_and_j1(q1, q2)
         qf = self.full_q(q1, q2)
+        s, _ = self._s_and_j1(*qf[[0, 2, 1, 3]])
         mm = pin.crba(self.model, self.data, qf)
         mm = np.triu(mm) + np.triu(mm, 1).T
         w = np.array([[1.0, 0.0], s[0], [0.0, 1.0], s[1]])
