@@ -44,16 +44,33 @@ def make_blueprint(
             origin="/", contents=contents, name=name, time_ranges=ranges, **kw
         )
 
+    def show(*visible: bool) -> rr.SeriesLines:
+        return rr.SeriesLines.from_fields(visible_series=list(visible))
+
+    # /limits holds [+F, -F, +F/K, -F/K, +F_tau, -F_tau]; /derived/norms [|f|, |e|].
+    force_limits = show(*([False] * 6)) if has_tau else show(True, True, False, False, False, False)
     left = [
-        plot("f: robot force (N), |f| <= F", ["/signals/f", "/derived/f_norm", "/limits/F"]),
+        plot(
+            "f: robot force (N), |f| <= F",
+            ["/signals/f", "/derived/norms", "/limits"],
+            overrides={"/derived/norms": show(True, False), "/limits": force_limits},
+        ),
         plot(
             "e = p_s - p: proxy displacement (m), |e| <= F/K",
-            ["/signals/e", "/derived/e_norm", "/limits/F_over_K"],
+            ["/signals/e", "/derived/norms", "/limits"],
+            overrides={
+                "/derived/norms": show(False, True),
+                "/limits": show(False, False, not has_tau, not has_tau, False, False),
+            },
         ),
     ]
     if has_tau:
         left.append(
-            plot("tau: joint torques (N m), |tau_i| <= F_tau", ["/signals/tau", "/limits/F_tau"])
+            plot(
+                "tau: joint torques (N m), |tau_i| <= F_tau",
+                ["/signals/tau", "/limits"],
+                overrides={"/limits": show(False, False, False, False, True, True)},
+            )
         )
     left += [
         plot("h: human force (N)", ["/signals/h"]),
@@ -68,14 +85,11 @@ def make_blueprint(
         plot("x: p, p_s, p_d (m)", positions, overrides={p: _X for p in positions}),
         plot("y: p, p_s, p_d (m)", positions, overrides={p: _Y for p in positions}),
     ]
-    workspace_range = _window(window_s)  # a trail of the last seconds, live or not
     workspace = rrb.Spatial2DView(
         origin="/workspace",
         name="workspace (top view): p blue, p_s orange, p_d green",
-        overrides={
-            f"/workspace/paths/{n}": rrb.VisibleTimeRanges([workspace_range])
-            for n in ("p", "p_s", "p_d")
-        },
+        # the paths of the last window_s seconds (live or not); the points: the newest
+        overrides={"/workspace/paths": rrb.VisibleTimeRanges([_window(window_s)])},
     )
     right = [
         workspace,

@@ -12,12 +12,13 @@ The recording schema (Contract 3 of the design, documented in the README):
                                    trial start / end, on sim_time
     trials/active                  rr.Scalars [1 inside a trial, 0 outside]
 
-and, for the teaching layout only (`app/blueprint.py`), derived at a lower rate:
+and, for the teaching layout only (`app/blueprint.py`; `plots=False` leaves them out):
 
-    derived/f_norm, derived/e_norm   rr.Scalars [|f|], [|e|], every DERIVED_EVERY samples
-    limits/F, limits/F_over_K, limits/F_tau   rr.Scalars [+L, -L], once per flush (NaN = none)
-    workspace/paths/{p,p_s,p_d}      rr.LineStrips2D, one decimated strip per flush
-    workspace/now                    rr.Points2D: tool, proxy, desired at the flush's end
+    derived/norms      rr.Scalars [|f|, |e|], every DERIVED_EVERY-th sample
+    limits             rr.Scalars [F, -F, F/K, -F/K, F_tau, -F_tau] at each batch's end and
+                       at setting changes (NaN where the controller has no such limit)
+    workspace/paths    rr.LineStrips2D: the p, p_s, p_d paths, one decimated piece per batch
+    workspace/now      rr.Points2D: tool, proxy and desired position at each batch's end
 
 One `Telemetry` owns one `rr.RecordingStream` (never rerun's global one: several
 sessions share a server process). Samples are buffered and sent in batches with
@@ -71,11 +72,13 @@ SIGNALS: dict[str, tuple[str, str]] = {
 TAU = "signals/tau"
 SATURATED = "signals/saturated"
 SCHEMA_ENTITIES: tuple[str, ...] = (*SIGNALS, TAU, SATURATED)
-_LIMITS = ("limits/F", "limits/F_over_K", "limits/F_tau")
+DERIVED = "derived/norms"
+LIMITS = "limits"
 
 DEFAULT_SERVER_MEMORY_LIMIT = "256MiB"  # gRPC server buffer for late viewers; oldest dropped
 DEFAULT_VIEWER_MEMORY_LIMIT = "1GiB"  # native viewer's own store limit (spawn mode)
 DEFAULT_FLUSH_ROWS = 200  # samples per send_columns batch: 125 ms at 1600 Hz, 200 ms at 1 kHz
+FILE_FLUSH_ROWS = 1600  # without a live viewer: bigger chunks, smaller files (1 s at 1600 Hz)
 MAX_BUFFER_ROWS = 16000  # with a flusher thread: send inline only past 10 s at 1600 Hz
 DERIVED_EVERY = 4  # |f| and |e| are logged every 4th sample (400 Hz at T = 1/1600 s)
 WORKSPACE_EVERY = 16  # workspace paths keep every 16th sample (100 Hz at T = 1/1600 s)
@@ -102,7 +105,10 @@ class Telemetry:
     server_memory_limit bounds what the gRPC server keeps for late viewers.
 
     Feed samples with `append` / `extend` / `extend_array` from the session
-    thread; they are sent every `flush_rows` samples and on `flush` / `close`.
+    thread; they are sent every `flush_rows` samples (default: 200 with a live
+    sink, 1600 for a file alone) and on `flush` / `close`, or, with
+    `flush_interval_s`, by a flusher thread that often (the callers only buffer).
+    plots=False logs the schema only (no |f|, |e|, limits, workspace).
     `log_settings`, `trial_start`, `trial_end` may be called from any thread.
     """
 
@@ -116,7 +122,7 @@ class Telemetry:
         grpc_port: int = 0,
         web_port: int = 0,
         server_memory_limit: str = DEFAULT_SERVER_MEMORY_LIMIT,
-        flush_rows: int = DEFAULT_FLUSH_ROWS,
+        flush_rows: int | None = None,
         application_id: str = APPLICATION_ID,
         recording_id: str | None = None,
         has_tau: bool | None = None,
@@ -126,6 +132,8 @@ class Telemetry:
     ) -> None:
         if live not in LIVE_MODES:
             raise ValueError(f"live must be one of {LIVE_MODES}, got {live!r}")
+        if flush_rows is None:
+            flush_rows = DEFAULT_FLUSH_ROWS if live != "off" else FILE_FLUSH_ROWS
         if flush_rows < 1:
             raise ValueError(f"flush_rows must be >= 1, got {flush_rows!r}")
         if flush_interval_s is not None and not (0 < flush_interval_s < math.inf):
@@ -145,8 +153,8 @@ class Telemetry:
         self._buf: list[Sample] = []
         self._pending: list[np.ndarray] = []
         self._settings: dict[str, object] | None = None
-        self._limits = (math.nan, math.nan, math.nan)  # F, F/K, F_tau (see _LIMITS)
-        self._limits_seen: set[str] = set()
+        self._limits = (math.nan,) * 6  # F, -F, F/K, -F/K, F_tau, -F_tau
+        self._limits_sent = False
         self._last: np.ndarray | None = None  # last sample row sent (workspace continuity)
         self._derived_phase = 0  # sample count mod DERIVED_EVERY
         self._workspace_phase = 0
@@ -266,51 +274,39 @@ class Telemetry:
     def _send_plots(self, a: np.ndarray, ns: np.ndarray) -> None:
         """What only the teaching layout needs: |f|, |e|, the limits, the workspace."""
         send = self.rec.send_columns
-        # Derived series for the plots, every DERIVED_EVERY-th sample of the session.
-        start = (-self._derived_phase) % DERIVED_EVERY
+        start = (-self._derived_phase) % DERIVED_EVERY  # every DERIVED_EVERY-th of the session
         self._derived_phase = (self._derived_phase + len(a)) % DERIVED_EVERY
         if start < len(a):
             sub = a[start::DERIVED_EVERY]
-            d_times = [_Times(ns[start::DERIVED_EVERY])]
-            send("derived/f_norm", d_times, [_scalars(np.hypot(sub[:, _FX], sub[:, _FY]))])
-            send("derived/e_norm", d_times, [_scalars(np.hypot(sub[:, _EX], sub[:, _EY]))])
-        self._send_limits(ns[[0, -1]] if len(ns) > 1 else ns[:1])
+            norms = np.column_stack(
+                (np.hypot(sub[:, _FX], sub[:, _FY]), np.hypot(sub[:, _EX], sub[:, _EY]))
+            )
+            send(DERIVED, [_Times(ns[start::DERIVED_EVERY])], [_scalars(norms)])
+        self._send_limits(ns[-1:] if self._limits_sent else ns[[0, -1]])
         self._send_workspace(a, ns[-1:])
 
     def _send_limits(self, ns: np.ndarray) -> None:
-        """The limit lines at these times; a limit the session never had is not logged
-        (no empty legend entry), one that went away is NaN (a gap)."""
-        times = [_Times(ns)]
-        for path, value in zip(_LIMITS, self._limits, strict=True):
-            if math.isnan(value) and path not in self._limits_seen:
-                continue
-            self._limits_seen.add(path)
-            col = np.tile([value, -value], (len(ns), 1))
-            self.rec.send_columns(path, times, [_scalars(col)])
+        col = np.tile(self._limits, (len(ns), 1))
+        self.rec.send_columns(LIMITS, [_Times(ns)], [_scalars(col)])
+        self._limits_sent = True
 
     def _send_workspace(self, a: np.ndarray, t_ns: np.ndarray) -> None:
-        """One decimated strip per path for this batch (joined to the previous one),
-        and the newest tool, proxy and desired points."""
+        """One decimated piece of each path for this batch (joined to the previous
+        piece), and the newest tool, proxy and desired points."""
         start = (-self._workspace_phase) % WORKSPACE_EVERY
         self._workspace_phase = (self._workspace_phase + len(a)) % WORKSPACE_EVERY
         keep = list(range(start, len(a), WORKSPACE_EVERY))
         if not keep or keep[-1] != len(a) - 1:
-            keep.append(len(a) - 1)  # the strip ends at the newest sample
+            keep.append(len(a) - 1)  # the piece ends at the newest sample
         rows = a[keep]
         if self._last is not None:
-            rows = np.vstack([self._last[None, :], rows])  # joins the previous strip
+            rows = np.vstack([self._last[None, :], rows])  # joins the previous piece
         self._last = a[-1].copy()
         times = [_Times(t_ns)]
-        send = self.rec.send_columns
-        for name in ("p", "p_s", "p_d"):
-            send(
-                f"workspace/paths/{name}", times, [_strip(rows[:, _SIGNAL_COLS[f"signals/{name}"]])]
-            )
-        now = a[
-            -1,
-            _SIGNAL_COLS["signals/p"] + _SIGNAL_COLS["signals/p_s"] + _SIGNAL_COLS["signals/p_d"],
-        ]
-        send("workspace/now", times, [_points(now.reshape(3, 2))])
+        strips = [rows[:, _SIGNAL_COLS[f"signals/{n}"]] for n in _PATHS]
+        self.rec.send_columns("workspace/paths", times, [_strips(strips)])
+        now = a[-1, [i for n in _PATHS for i in _SIGNAL_COLS[f"signals/{n}"]]]
+        self.rec.send_columns("workspace/now", times, [_points(now.reshape(3, 2))])
 
     # -- settings and trials --------------------------------------------------
 
@@ -356,7 +352,7 @@ class Telemetry:
                 )
             finally:
                 self.rec.reset_time()
-            if self._plots:
+            if self._plots and self._limits_sent:
                 self._send_limits(np.array([t_ns], dtype=np.int64))
 
     @property
@@ -458,7 +454,7 @@ class Telemetry:
         self.close()
 
     def _log_tau_styles(self) -> None:
-        for path in _TAU_STYLES if self._plots else _TAU_STYLES[:1]:
+        for path in _TAU_STYLES:
             self.rec.log(path, _STYLES[path], static=True)
 
     def _log_styles(self) -> None:
@@ -470,19 +466,15 @@ class Telemetry:
             self._log_tau_styles()
         if not self._plots:
             return
+        colors = [_BLUE, _ORANGE, _GREEN]
         self.rec.log(
             "workspace/now",
-            rr.Points2D.from_fields(
-                colors=[_BLUE, _ORANGE, _GREEN], labels=["p", "p_s", "p_d"], radii=[-4.0]
-            ),
+            rr.Points2D.from_fields(colors=colors, labels=list(_PATHS), radii=[-4.0]),
             static=True,
         )
-        for name, color in (("p", _BLUE), ("p_s", _ORANGE), ("p_d", _GREEN)):
-            self.rec.log(
-                f"workspace/paths/{name}",
-                rr.LineStrips2D.from_fields(colors=[color], radii=[-1.5]),
-                static=True,
-            )
+        self.rec.log(
+            "workspace/paths", rr.LineStrips2D.from_fields(colors=colors, radii=[-1.5]), static=True
+        )
         # Workspace y points up, rerun's 2-D views point y down: mirror below the origin.
         for path in ("workspace/paths", "workspace/now"):
             self.rec.log(path, rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
@@ -562,6 +554,78 @@ class WorldFeed:
         self._running = running
 
 
+def recording_path(folder: str | os.PathLike[str], label: str = "session") -> Path:
+    """A new timestamped `.rrd` path in folder: `<label>-YYYYmmdd-HHMMSS[-n].rrd`."""
+    import time
+
+    folder = Path(folder)
+    stem = f"{label}-{time.strftime('%Y%m%d-%H%M%S')}"
+    path, n = folder / f"{stem}.rrd", 1
+    while path.exists():
+        n += 1
+        path = folder / f"{stem}-{n}.rrd"
+    return path
+
+
+def attach_to_server(server: object, args: object, *, flush_interval_s: float = 0.15):
+    """`serve --record PATH.rrd --rerun web|spawn|off`: one Telemetry per browser tab.
+
+    Adds a session hook (a `WorldFeed` listener on the tab's session) and a close
+    hook (closes that tab's Telemetry) to the `app.serve.DemoServer`. The first
+    tab records to PATH.rrd, later tabs to PATH-2.rrd, PATH-3.rrd, ... The tab
+    gets `tab.telemetry` (and `tab.rerun_url`, the web viewer link, with
+    --rerun web). Returns a function that closes every recording (for Ctrl-C /
+    SIGTERM), or None when neither option is given.
+    """
+    record = getattr(args, "record", None)
+    live = {"web": "web", "spawn": "spawn", "off": "off"}[getattr(args, "rerun", "off") or "off"]
+    if record is None and live == "off":
+        return None
+    base = Path(record) if record is not None else None
+    lock = threading.Lock()
+    open_: dict[int, Telemetry] = {}
+    counter = [0]
+
+    def on_session(tab: object) -> None:
+        with lock:
+            counter[0] += 1
+            n = counter[0]
+        path = None
+        if base is not None:
+            path = base if n == 1 else base.with_name(f"{base.stem}-{n}{base.suffix}")
+        session = tab.session
+        world = session.world
+        scene = f"{getattr(server, 'device', '')}/{getattr(server, 'task', '')}"
+        tel = recorder_for_world(
+            world, path=path, scene=scene, live=live, flush_interval_s=flush_interval_s
+        )
+        session.add_listener(WorldFeed(tel, lambda: session.world, scene=scene))
+        tab.telemetry = tel
+        tab.rerun_url = tel.viewer_url
+        with lock:
+            open_[id(tab)] = tel
+        where = ", ".join(x for x in (str(path) if path else "", tel.viewer_url or "") if x)
+        log.info("tab %s: telemetry %s", getattr(tab.client, "client_id", "?"), where)
+
+    def on_close(tab: object) -> None:
+        with lock:
+            tel = open_.pop(id(tab), None)
+        if tel is not None:
+            tel.close()
+
+    server.session_hooks.append(on_session)
+    server.close_hooks.append(on_close)
+
+    def close_all() -> None:
+        with lock:
+            tels = list(open_.values())
+            open_.clear()
+        for tel in tels:
+            tel.close()
+
+    return close_all
+
+
 # -- arrow columns for send_columns -----------------------------------------------
 # rr.Scalars.columns() costs ~60 us per call in conversions; these build the same
 # arrow arrays directly (send_columns only asks for the descriptor and the array).
@@ -620,10 +684,11 @@ def _vec2(points: np.ndarray) -> pa.Array:
     return pa.FixedSizeListArray.from_arrays(flat, type=_VEC2)
 
 
-def _strip(points: np.ndarray) -> _Column:
-    """One row holding one line strip through the (n, 2) points."""
-    inner = pa.ListArray.from_arrays(_offsets(1, len(points)), _vec2(points), type=_STRIP)
-    return _Column(_STRIPS, pa.ListArray.from_arrays(_offsets(1, 1), inner))
+def _strips(strips: list[np.ndarray]) -> _Column:
+    """One row holding one line strip per (n_i, 2) array."""
+    lengths = np.cumsum([0] + [len(p) for p in strips], dtype=np.int32)
+    inner = pa.ListArray.from_arrays(pa.array(lengths), _vec2(np.vstack(strips)), type=_STRIP)
+    return _Column(_STRIPS, pa.ListArray.from_arrays(_offsets(1, len(strips)), inner))
 
 
 def _points(points: np.ndarray) -> _Column:
@@ -635,7 +700,7 @@ def _points(points: np.ndarray) -> _Column:
 
 _BLUE, _ORANGE, _GREEN = (31, 119, 180), (255, 127, 14), (44, 160, 44)
 _RED, _PURPLE, _GREY = (214, 39, 40), (148, 103, 189), (127, 127, 127)
-_LIMIT = (200, 60, 60)
+_LIMIT, _BLACK = (200, 60, 60), (20, 20, 20)
 _STEP = rr.components.InterpolationMode.StepAfter
 
 
@@ -655,34 +720,35 @@ _STYLES: dict[str, rr.SeriesLines] = {
         names=["saturated"], colors=[_RED], interpolation_mode=_STEP
     ),
     "trials/active": rr.SeriesLines(names=["in trial"], colors=[_GREY], interpolation_mode=_STEP),
-    "derived/f_norm": rr.SeriesLines(names=["|f|"], colors=[(20, 20, 20)], widths=[2.0]),
-    "derived/e_norm": rr.SeriesLines(names=["|e|"], colors=[(20, 20, 20)], widths=[2.0]),
-    "limits/F": _pair(["+F", "-F"], [_LIMIT, _LIMIT], step=True),
-    "limits/F_over_K": _pair(["+F/K", "-F/K"], [_LIMIT, _LIMIT], step=True),
-    "limits/F_tau": _pair(["+F_tau", "-F_tau"], [_LIMIT, _LIMIT], step=True),
+    DERIVED: rr.SeriesLines(names=["|f|", "|e|"], colors=[_BLACK, _BLACK], widths=[2.0, 2.0]),
+    LIMITS: rr.SeriesLines(
+        names=["+F", "-F", "+F/K", "-F/K", "+F_tau", "-F_tau"],
+        colors=[_LIMIT] * 6,
+        interpolation_mode=_STEP,
+    ),
 }
-
-
-_TAU_STYLES = ("signals/tau", "limits/F_tau")
-_PLOT_ONLY = ("derived/", "limits/", "workspace")
+_TAU_STYLES = ("signals/tau",)
+_PLOT_ONLY = ("derived/", "limits", "workspace")
+_PATHS = ("p", "p_s", "p_d")
 
 
 # -- helpers --------------------------------------------------------------------
 
 
-def _limits(settings: Mapping[str, object]) -> tuple[float, float, float]:
-    """(F, F/K, F_tau) for the plots; NaN where the setting has no such limit."""
+def _limits(settings: Mapping[str, object]) -> tuple[float, ...]:
+    """(F, -F, F/K, -F/K, F_tau, -F_tau) for the plots; NaN where there is no such limit."""
 
     def num(key: str) -> float:
-        v = settings.get(key)
         try:
-            x = float(v)  # type: ignore[arg-type]
+            x = float(settings.get(key))  # type: ignore[arg-type]
         except (TypeError, ValueError):
             return math.nan
         return x if math.isfinite(x) and x > 0 else math.nan
 
     F, K, F_tau = num("F"), num("K"), num("F_tau")
-    return F, F / K, F_tau
+    if settings.get("controller") in ("tl_psmc", "none"):
+        F = math.nan  # the torque-limited law limits joint torques, not the force
+    return F, -F, F / K, -F / K, F_tau, -F_tau
 
 
 def _infer_has_tau(settings: Mapping[str, object]) -> bool | None:

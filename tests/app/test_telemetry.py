@@ -168,9 +168,10 @@ def test_settings_changed_mid_session_are_recorded_when_they_change(tmp_path: Pa
     assert changes[0]["K"] == [30000.0]
     assert changes[0]["changed"] == ["K,setting"]
     assert "K 60000 -> 30000" in changes[0]["TextLog:text"][0]
-    # the plotted torque limit is there; the force limits (no F here) are not
-    assert len(series(rows["limits/F_tau"])[0]) > 0
-    assert len(series(rows.get("limits/F", []))[0]) == 0
+    # the plotted limits: F_tau at each batch end and at the change; no force limit here
+    ns, limits = series(rows["limits"])
+    assert 200_000_000 in ns
+    assert np.all(limits[:, 4:] == [7.0, -7.0]) and np.isnan(limits[:, :4]).all()
 
 
 def test_point_tool_has_no_tau_entity(tmp_path: Path) -> None:
@@ -183,9 +184,9 @@ def test_point_tool_has_no_tau_entity(tmp_path: Path) -> None:
     assert TAU not in rows
     for entity in (*SIGNALS, SATURATED):
         assert len(series(rows[entity])[0]) == 500
-    _, F = series(rows["limits/F"])
-    _, F_over_K = series(rows["limits/F_over_K"])
-    assert np.all(F == [1.0, -1.0]) and np.all(F_over_K == [1.0 / 800.0, -1.0 / 800.0])
+    _, limits = series(rows["limits"])
+    assert np.all(limits[:, :4] == [1.0, -1.0, 1.0 / 800.0, -1.0 / 800.0])
+    assert np.isnan(limits[:, 4:]).all()
 
 
 def test_extend_array_records_the_same_values_as_append(tmp_path: Path) -> None:
@@ -207,20 +208,25 @@ def test_derived_norms_and_workspace_are_decimated_but_exact(recording) -> None:
     path, samples = recording
     rows = read_back(path)
     a = samples_to_array(samples)
-    ns, f_norm = series(rows["derived/f_norm"])
-    idx = np.arange(0, len(a), 4)
+    ns, norms = series(rows["derived/norms"])
+    idx = np.arange(0, len(a), 4)  # every 4th sample of the session, across batches
     np.testing.assert_array_equal(ns, sim_time_ns(a[idx, 0]))
-    expected = np.hypot(a[idx, FIELDS.index("fx")], a[idx, FIELDS.index("fy")])
-    assert np.array_equal(f_norm[:, 0], expected)
-    strips = sorted(
-        (r for r in rows["workspace/paths/p"] if not r["_static"]), key=lambda r: r["_ns"]
+    f = np.hypot(a[idx, FIELDS.index("fx")], a[idx, FIELDS.index("fy")])
+    e = np.hypot(a[idx, FIELDS.index("ex")], a[idx, FIELDS.index("ey")])
+    assert np.array_equal(norms, np.column_stack((f, e)))
+    pieces = sorted(
+        (r for r in rows["workspace/paths"] if not r["_static"]), key=lambda r: r["_ns"]
     )
-    assert len(strips) == 4  # one per batch sent: 3 x 200 appended, then 637 at once
-    points = [np.array(r["LineStrips2D:strips"][0]) for r in strips]
-    for before, after in zip(points, points[1:], strict=False):
-        assert np.array_equal(before[-1], after[0])  # each strip joins the previous one
-    assert np.allclose(points[-1][-1], a[-1, 1:3], rtol=1e-6, atol=1e-12)  # float32
-    assert strips[-1]["_ns"] == sim_time_ns(a[-1, 0])
+    assert len(pieces) == 4  # one per batch sent: 3 x 200 appended, then 637 at once
+    for name, cols in (("p", [1, 2]), ("p_s", [5, 6]), ("p_d", [3, 4])):
+        i = ("p", "p_s", "p_d").index(name)
+        strips = [np.array(r["LineStrips2D:strips"][i]) for r in pieces]
+        for before, after in zip(strips, strips[1:], strict=False):
+            assert np.array_equal(before[-1], after[0])  # each piece joins the previous one
+        assert np.allclose(strips[-1][-1], a[-1, cols], rtol=1e-6, atol=1e-12)  # float32
+    assert pieces[-1]["_ns"] == sim_time_ns(a[-1, 0])
+    (now,) = [r for r in rows["workspace/now"] if r["_ns"] == pieces[-1]["_ns"]]
+    assert np.allclose(now["Points2D:positions"], a[-1, [1, 2, 5, 6, 3, 4]].reshape(3, 2))
 
 
 def test_close_is_idempotent_and_leaves_a_complete_file(tmp_path: Path) -> None:

@@ -129,3 +129,36 @@ def test_a_linkage_run_records_joint_torques(tmp_path: Path, experiment: str) ->
     a = samples_to_array(samples)
     ns, tau = series(rows[TAU])
     assert np.array_equal(tau, a[:, [FIELDS.index("tau1"), FIELDS.index("tau2")]])
+
+
+def test_serve_hooks_record_each_tab_to_its_own_file(tmp_path: Path) -> None:
+    """attach_to_server with real Sessions stepped by hand (the server's hooks, no viser)."""
+    from types import SimpleNamespace
+
+    from app.session import Session
+    from app.telemetry import attach_to_server
+
+    server = SimpleNamespace(session_hooks=[], close_hooks=[], device="B", task="positioning")
+    args = SimpleNamespace(record=str(tmp_path / "serve.rrd"), rerun="off")
+    close_all = attach_to_server(server, args, flush_interval_s=0.05)
+    tabs, recorded = [], []
+    for i in range(2):
+        world = make_world(experiment="III", setting="C2", seed=i, driver=ScriptedHand())
+        session = Session(world, clock=lambda: 0.0)
+        tab = SimpleNamespace(session=session, client=SimpleNamespace(client_id=i))
+        for hook in server.session_hooks:
+            hook(tab)
+        tabs.append(tab)
+        recorded.append([])
+    for k in range(1, 201):  # 200 batches of 5 ms of wall time
+        for tab, samples in zip(tabs, recorded, strict=True):
+            samples += tab.session.advance(now=k * 0.005)
+    for hook in server.close_hooks:
+        hook(tabs[0])  # the first tab closes; the second is closed by close_all
+    close_all()
+    for path, samples in zip(
+        (tmp_path / "serve.rrd", tmp_path / "serve-2.rrd"), recorded, strict=True
+    ):
+        assert len(samples) > 1000
+        assert_recorded(read_back(path), samples)
+    assert attach_to_server(server, SimpleNamespace(record=None, rerun="off")) is None
