@@ -31,7 +31,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-COUNTDOWN = 0.5  # simulated countdown before each start beep, s (the paper: 3 s)
+COUNTDOWN = 0.25  # simulated countdown before each start beep, s (the paper: 3 s)
 TRIAL_TIMEOUT = 20.0  # a trial not ended this long after its start beep is a timeout, s
 NAMES = ("I", "II", "III", "IV")
 CSV_FIELDS = (
@@ -165,8 +165,9 @@ def overshoot(samples, home, target) -> float:
     return float(max(along.max(), 0.0))
 
 
-def make_session(name: str, setting, seed: int, index: int):
-    """A world of experiment `name` driven by virtual participant `index` of `seed`."""
+def make_session(name: str, setting, seed: int, index: int, grip: float = 1.0):
+    """A world of experiment `name` driven by virtual participant `index` of `seed`;
+    `grip` scales the participant's grip stiffness and damping (1: as drawn)."""
     from dataclasses import replace
 
     from scenes.participant import VirtualParticipant
@@ -180,6 +181,11 @@ def make_session(name: str, setting, seed: int, index: int):
         Positioning(geo, setting.T, seed) if exp.task == "positioning" else Tracking(geo, setting.T)
     )
     participant = VirtualParticipant.from_seed(seed, index)
+    if grip != 1.0:
+        p = participant.params
+        participant.params = replace(
+            p, stiffness_factor=p.stiffness_factor * grip, damping_factor=p.damping_factor * grip
+        )
     return World(make_device(exp.device, setting.T), setting, task, driver=participant), participant
 
 
@@ -192,13 +198,15 @@ def run_participant(
     record: bool = False,
     settings: dict | None = None,
     plan: Sequence[tuple] | None = None,
+    grip: float = 1.0,
 ) -> dict:
     """Every trial of one participant. Returns plain data (picklable):
     rows (dicts with CSV_FIELDS), params, timeouts, sim_time (s), wall (s), and,
     if `record`, the measured trials as (setting, t_start, t_end, metrics, array).
 
     `settings` maps setting names to `Setting`s (default: the experiment's table);
-    `plan` is a list of (block, setting name, target) (default: `trial_plan`).
+    `plan` is a list of (block, setting name, target) (default: `trial_plan`);
+    `grip` scales the grip impedance (the teaching sweep's loose grip).
     """
     from scenes.presets import get_experiment
     from scenes.sample import samples_to_array
@@ -208,7 +216,7 @@ def run_participant(
     exp = get_experiment(name)
     table = settings or exp.settings
     plan = list(plan) if plan is not None else trial_plan(name, seed, index, practice)
-    world, participant = make_session(name, table[plan[0][1]], seed, index)
+    world, participant = make_session(name, table[plan[0][1]], seed, index, grip)
     rows, recorded, timeouts, steps = [], [], 0, 0
     for n, (block, setting, target) in enumerate(plan):
         world.set_setting(table[setting])

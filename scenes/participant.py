@@ -225,8 +225,9 @@ class VirtualParticipant:
         self._ni = 0
         self._nx = self._ny = 0.0
         self._beep = math.nan
-        self._xs: list[float] = []
-        self._ys: list[float] = []
+        self._buf: list[tuple[float, float]] = []  # tool positions seen this trial
+        self._nv = 0  # visual delay, samples
+        self._nw = 1  # speed window, samples
         self.submovements = 0
         self._new_trial()
 
@@ -241,9 +242,8 @@ class VirtualParticipant:
         self._plan_end = math.nan
         self._cx = self._cy = 0.0
         self._aim_prev: tuple[float, float] | None = None
-        self._curve: tuple[float, float, float, float, float] | None = None
-        self._xs.clear()
-        self._ys.clear()
+        self._curve: tuple | None = None
+        self._buf.clear()
         self.submovements = 0
 
     def _unit_noise(self) -> tuple[float, float]:
@@ -258,11 +258,10 @@ class VirtualParticipant:
         self._ny = ny = a * self._ny + b * self._noise[i + 1]
         return nx, ny
 
-    def _seen(self, delay: float) -> tuple[float, float]:
-        """Tool position `delay` s ago (the oldest one this trial if earlier)."""
-        n = len(self._xs)
-        i = max(0, n - 1 - int(round(delay / self._dt)))
-        return self._xs[i], self._ys[i]
+    def _seen(self, n: int) -> tuple[float, float]:
+        """Tool position n samples ago (the oldest one this trial if earlier)."""
+        buf = self._buf
+        return buf[max(0, len(buf) - 1 - n)]
 
     # -- the driver -----------------------------------------------------------
     def __call__(self, world) -> None:
@@ -273,9 +272,11 @@ class VirtualParticipant:
         t = world.t
         if self._dt <= 0.0:
             if self._t_prev == self._t_prev and t > self._t_prev:
-                self._dt = t - self._t_prev
-                a = math.exp(-self._dt / self.params.noise_time)
+                self._dt = dt = t - self._t_prev
+                a = math.exp(-dt / self.params.noise_time)
                 self._ou_a, self._ou_b = a, math.sqrt(1.0 - a * a)
+                self._nv = int(round(self.params.visual_delay / dt))
+                self._nw = max(1, int(round(SPEED_WINDOW / dt)))
             else:
                 self._t_prev = t
                 if not hand.gripping:
@@ -287,14 +288,12 @@ class VirtualParticipant:
         if beep != self._beep:
             self._beep = beep
             self._new_trial()
-        x, y = world.device.position()
-        self._xs.append(x)
-        self._ys.append(y)
+        self._buf.append(world.device.position())
         phase = task.phase
         if phase == "reach":
-            rx, ry, speed = self._reach(task, task.trial_time(t))
+            rx, ry, speed = self._reach(task, t - beep)
         elif phase == "track":
-            rx, ry, speed = self._track(task, task.trial_time(t))
+            rx, ry, speed = self._track(task, t - beep)
         else:
             (rx, ry), speed = task.home, 0.0
         nx, ny = self._unit_noise()
@@ -333,7 +332,7 @@ class VirtualParticipant:
         waited = tt - self._plan_end
         if waited < p.visual_delay:
             return x1, y1, 0.0
-        sx, sy = self._seen(p.visual_delay)
+        sx, sy = self._seen(self._nv)
         ex, ey = gx - sx, gy - sy
         geo = task.geometry
         clearance = 0.5 * (geo.target_diameter - geo.tool_diameter)
@@ -341,8 +340,8 @@ class VirtualParticipant:
         if ex * ex + ey * ey <= theta * theta:
             return x1, y1, 0.0
         if waited < p.visual_delay + MAX_EXTRA_WAIT:
-            qx, qy = self._seen(p.visual_delay + SPEED_WINDOW)
-            if math.hypot(sx - qx, sy - qy) > V_SETTLE * SPEED_WINDOW:
+            qx, qy = self._seen(self._nv + self._nw)
+            if math.hypot(sx - qx, sy - qy) > V_SETTLE * self._nw * self._dt:
                 return x1, y1, 0.0  # the dot still moves: wait and see
         g = p.correction_gain
         self._submovement(tt, x1, y1, g * ex, g * ey, p.correction_duration)
@@ -350,18 +349,17 @@ class VirtualParticipant:
 
     # -- tracking -------------------------------------------------------------
     def _track(self, task, tt: float) -> tuple[float, float, float]:
-        p = self.params
         if self._curve is None:
-            g = task.geometry
-            self._curve = (g.A_x, g.A_y, g.B_y, g.W, g.duration)
-        A_x, A_y, B_y, W, dur = self._curve
-        tv = p.visual_delay
-        ta = min(max(tt - tv + p.prediction * (tv + p.lag), 0.0), dur)  # aimed-at time
-        ts = min(max(tt - tv, 0.0), dur)  # seen time
+            g, p = task.geometry, self.params
+            lead = p.prediction * (p.visual_delay + p.lag)  # predicted part of the delay, s
+            k = p.crossover * self._dt
+            self._curve = (g.A_x, g.A_y, g.B_y, g.W, g.duration, p.visual_delay, lead, k)
+        A_x, A_y, B_y, W, dur, tv, lead, k = self._curve
+        ta = min(max(tt - tv + lead, 0.0), dur)  # the time aimed at
+        ts = min(max(tt - tv, 0.0), dur)  # the time seen
         ax, ay = A_x * math.sin(W * ta), A_y * math.sin(2.0 * W * ta) + B_y
         dx, dy = A_x * math.sin(W * ts), A_y * math.sin(2.0 * W * ts) + B_y
-        sx, sy = self._seen(tv)
-        k = p.crossover * self._dt
+        sx, sy = self._seen(self._nv)
         self._cx += k * (dx - sx)
         self._cy += k * (dy - sy)
         prev = self._aim_prev

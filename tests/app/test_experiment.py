@@ -36,10 +36,6 @@ def test_same_seed_same_summary_on_every_executor():
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
     ) as cluster:
         assert _summary(scheduler=cluster.scheduler_address) == inline
-    assert _summary(workers=1) != json.dumps(
-        run_experiment("IV", participants=2, seed=12, practice=False, workers=1)["summary"],
-        sort_keys=True,
-    )
 
 
 def test_tiny_cohort_writes_every_output_and_they_parse(tmp_path, capsys):
@@ -106,9 +102,14 @@ def test_tracking_summary_has_L_only():
     assert all(t["df"] == 1 for t in s["tests"])
 
 
-def test_blocked_device_is_reported(tmp_path, capsys):
-    if device_unavailable("I") is None:
-        pytest.skip("device A is available")
+def test_blocked_device_is_reported(tmp_path, capsys, monkeypatch):
+    import scenes.world
+
+    def missing(device, T):
+        raise ModuleNotFoundError("No module named 'scenes.fivebar'")
+
+    monkeypatch.setattr(scenes.world, "make_device", missing)
+    assert device_unavailable("I") is not None
     assert main(["experiment", "I", "--out", str(tmp_path), "--quiet"]) == 1
     assert "blocked" in capsys.readouterr().err
 

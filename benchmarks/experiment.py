@@ -1,0 +1,73 @@
+"""Wall time of the paper's experiments with their full cohorts of virtual participants.
+
+    python benchmarks/experiment.py [--experiments III IV] [--workers 2] [--json]
+
+Runs each experiment as `haptic-guide experiment` does (practice + measured
+trials, the paper's cohort: 8, 8, 14, 19 participants), without writing
+files, and prints per experiment: wall time (s), simulated time (s),
+simulated seconds per wall second, and us per simulated step per core.
+The target is <= 60 s wall for all four on 2 cores. Figures, not
+thresholds: these machines are shared and noisy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from app.experiment import default_workers, device_unavailable, run_experiment  # noqa: E402
+from scenes.presets import get_experiment  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--experiments", nargs="+", default=["I", "II", "III", "IV"])
+    p.add_argument("--workers", type=int, default=None, help="default: the cores")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", action="store_true")
+    args = p.parse_args(argv)
+    workers = args.workers or default_workers()
+    out: dict[str, dict] = {}
+    total_wall = total_sim = 0.0
+    for name in args.experiments:
+        blocked = device_unavailable(name)
+        if blocked:
+            out[name] = {"blocked": blocked}
+            continue
+        t0 = time.perf_counter()
+        r = run_experiment(name, seed=args.seed, workers=workers)["run"]
+        wall = time.perf_counter() - t0
+        T = get_experiment(name).T
+        sim = r["sim_time_s"]
+        out[name] = {
+            "participants": r["participants"],
+            "trials": r["trials"],
+            "timeouts": r["timeouts"],
+            "wall_s": round(wall, 2),
+            "sim_s": round(sim, 1),
+            "sim_s_per_wall_s": round(sim / wall, 1),
+            "us_per_step_per_core": round(wall * workers / (sim / T) * 1e6, 2),
+        }
+        total_wall += wall
+        total_sim += sim
+    out["total"] = {
+        "workers": workers,
+        "wall_s": round(total_wall, 2),
+        "sim_s": round(total_sim, 1),
+        "sim_s_per_wall_s": round(total_sim / total_wall, 1) if total_wall else None,
+    }
+    if args.json:
+        print(json.dumps(out))
+    else:
+        for name, r in out.items():
+            print(f"{name:>6}: " + ", ".join(f"{k} {v}" for k, v in r.items()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
