@@ -243,9 +243,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"haptic-guide serve: {exc}")
         return 2
     close_telemetry = attach_telemetry(server, args)
-    print(f"haptic-guide: open {server.url} in a browser (Ctrl-C to stop)", flush=True)
     done = threading.Event()
     previous = signal.signal(signal.SIGTERM, lambda *_: done.set())
+    print(f"haptic-guide: open {server.url} in a browser (Ctrl-C to stop)", flush=True)
     try:
         while not done.wait(0.5):
             pass

@@ -214,6 +214,11 @@ class Session(Generic[W]):
         self._reset_history()
         self._origin_wall = None
 
+    @property
+    def world(self) -> W:
+        """The world. Only for code on the session thread: commands and listeners."""
+        return self._world
+
     def pause(self, paused: bool = True) -> None:
         """Stop stepping (commands still run); resuming re-syncs the clock."""
         self._paused = bool(paused)

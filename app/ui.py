@@ -77,6 +77,7 @@ EXPERIMENT_OF = {
 CAMERA_FOV = math.radians(30.0)  # vertical field of view, rad
 MIN_ASPECT = 0.8  # narrowest canvas (width / height) the initial view must fit
 GRAB_RADIUS = 0.012  # grab area around the tool dot, m (the 4 mm dot is too small for a mouse)
+TARGET_GRAB_RADIUS = 0.025  # free play: the red ring outside the tool's grab area, m
 FORCE_SCALE = 0.04  # arrow length per newton, m/N
 ARROW_MAX = 0.12  # longest arrow drawn, m
 TRAIL_SECONDS = 2.0  # fading trail length, s
@@ -183,7 +184,7 @@ def workspace_frame(v: WorldView) -> tuple[tuple[float, float], float]:
     mid = (lo + hi) / 2
     half_w, half_h = (hi - lo) / 2 + 0.02
     # Vertical half-size to show, for a canvas as narrow as MIN_ASPECT.
-    extent = max(float(half_h), float(half_w) / MIN_ASPECT, 0.05)
+    extent = max(float(half_h), float(half_w) / MIN_ASPECT, 0.12)
     return (float(mid[0]), float(mid[1])), extent
 
 
@@ -255,6 +256,7 @@ class Page:
         self._synced_setting = None
         self._synced_hand = None
         self._grab_offset = (0.0, 0.0)
+        self._target_offset = (0.0, 0.0)
         self._last_plot = -math.inf
         self._last_status = -math.inf
         self._beeps_done: set[int] = set()
@@ -381,7 +383,19 @@ class Page:
             font_screen_scale=2.0,
             anchor="center-center",
         )
+        self.n_pd_grab = sc.add_cylinder(  # free play: a ring around the tool's grab area
+            "/ws/p_d_grab",
+            radius=TARGET_GRAB_RADIUS,
+            height=0.0002,
+            color=RED,
+            opacity=0.08,
+            position=(0, 0, 0.0008),
+            cast_shadow=False,
+            receive_shadow=False,
+            visible=False,
+        )
         self.n_grab.on_drag(self._on_drag)
+        self.n_pd_grab.on_drag(self._on_drag_target)
 
     async def _on_drag(self, event) -> None:
         """Pointer -> hand target. Async keeps start / update / end in order."""
@@ -399,6 +413,19 @@ class Page:
             self.session.submit(lambda w: w.hand.set_target(tx, ty))
         else:  # "end", also on blur / cancel / pointer outside the canvas
             self.session.submit(lambda w: w.hand.release())
+
+    async def _on_drag_target(self, event) -> None:
+        """Free play: drag the red ring to move the desired position."""
+        x, y, _ = event.end_position
+        if not _finite(x, y):
+            return
+        if event.phase == "start":
+            snap = self.session.snapshot()
+            p_d = snap.sample.p_d if snap.sample is not None else (x, y)
+            self._target_offset = (p_d[0] - x, p_d[1] - y)
+            return
+        tx, ty = x + self._target_offset[0], y + self._target_offset[1]
+        self._do(lambda w: w.task.set_target(tx, ty), "target: ")
 
     def _draw_geometry(self, v: WorldView, first: bool) -> None:
         """Static parts: circles, curve, camera. On every new world."""
@@ -671,6 +698,8 @@ class Page:
         self.n_tool.position = (s.px, s.py, z)
         self.n_grab.position = (s.px, s.py, 0.0015)
         self.n_pd.position = (s.pdx, s.pdy, 0.001)
+        self.n_pd_grab.position = (s.pdx, s.pdy, 0.0008)
+        self.n_pd_grab.visible = v.task == "free"
         self.n_proxy.position = (s.psx, s.psy, 0.0025)
         self.n_proxy.visible = show and v.setting.controller != "none"
         self.n_coupling.points = np.array(

@@ -152,3 +152,36 @@ def browser(playwright_instance) -> Iterator[Browser]:
         yield b
     finally:
         b.close()
+
+
+@pytest.fixture
+def demo():
+    """The demonstrator on a free port (stopped after the test)."""
+    from app.serve import DemoServer
+
+    server = DemoServer(port=free_port(), verbose=False)
+    try:
+        yield server
+    finally:
+        server.stop()
+
+
+def open_tab(browser, demo):
+    """Open a tab; returns (page, its TabApp) once the page is ready."""
+    before = set(demo.tabs)
+    page = browser.open(demo.url)
+
+    def new_tab():
+        for cid, tab in list(demo.tabs.items()):
+            if cid not in before and tab.client.camera._state.image_width > 0:
+                return tab
+        return None
+
+    tab = wait_for(new_tab, 60, "a session for the new tab")
+    wait_ready(page, ["/ws/tool_grab", "/ws/tool"])
+    wait_for(lambda: tab.page._world_key is not None, 10, "the first refresh")
+    return page, tab
+
+
+def view(tab):
+    return tab.session.snapshot().view

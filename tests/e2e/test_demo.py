@@ -10,41 +10,9 @@ import time
 
 import pytest
 
-from app.serve import DemoServer
-
-from .conftest import drag, free_port, node_xy, wait_for, wait_ready, world_xy
+from .conftest import drag, node_xy, open_tab, view, wait_for, world_xy
 
 pytestmark = pytest.mark.browser
-
-
-@pytest.fixture
-def demo():
-    server = DemoServer(port=free_port(), verbose=False)
-    try:
-        yield server
-    finally:
-        server.stop()
-
-
-def open_tab(browser, demo):
-    """Open a tab; returns (page, its TabApp) once the page is ready."""
-    before = set(demo.tabs)
-    page = browser.open(demo.url)
-
-    def new_tab():
-        for cid, tab in list(demo.tabs.items()):
-            if cid not in before and tab.client.camera._state.image_width > 0:
-                return tab
-        return None
-
-    tab = wait_for(new_tab, 60, "a session for the new tab")
-    wait_ready(page, ["/ws/tool_grab", "/ws/tool"])
-    wait_for(lambda: tab.page._world_key is not None, 10, "the first refresh")
-    return page, tab
-
-
-def view(tab):
-    return tab.session.snapshot().view
 
 
 def test_drag_is_the_human_force(browser, demo):

@@ -1,0 +1,117 @@
+"""The serve subcommand and the page's pure parts (no browser here)."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+import wave
+from types import SimpleNamespace
+
+import pytest
+
+from app.results import ResultsTable
+from app.serve import SCENES, DemoServer, add_parser
+from app.ui import EXPERIMENT_OF, beep_wav, build_world, view_of, workspace_frame
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_parser_defaults_follow_contract_2():
+    parser = argparse.ArgumentParser()
+    add_parser(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["serve"])
+    assert (args.host, args.port, args.scene, args.setting) == (
+        "127.0.0.1",
+        8080,
+        "positioning",
+        "C2",
+    )
+    assert args.record is None and args.rerun == "off"
+    args = parser.parse_args(["serve", "--scene", "tracking", "--setting", "C3", "--port", "9"])
+    assert (args.scene, args.setting, args.port) == ("tracking", "C3", 9)
+
+
+def test_bad_scene_or_setting_is_a_clear_error():
+    with pytest.raises(ValueError, match="unknown scene"):
+        DemoServer(port=_free_port(), scene="nowhere", verbose=False)
+    with pytest.raises(ValueError, match="setting"):
+        DemoServer(port=_free_port(), setting="C9", verbose=False)
+
+
+def test_serve_prints_the_url_serves_the_page_and_stops_on_sigterm():
+    port = _free_port()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app.serve", "--port", str(port)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        line = ""
+        end = time.monotonic() + 30
+        while "haptic-guide: open" not in line and time.monotonic() < end:
+            line = proc.stdout.readline()
+        assert f"http://127.0.0.1:{port}" in line
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10) as r:
+            assert r.status == 200 and b"<html" in r.read().lower()
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=15) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+@pytest.mark.parametrize("scene", sorted(SCENES))
+def test_every_scene_builds_a_world_and_a_view(scene):
+    device, task = SCENES[scene]
+    w = build_world(device, task)
+    w.run(10)
+    v = view_of(w)
+    assert v.experiment == EXPERIMENT_OF[(device, task)] and v.device == device
+    assert v.task == task and v.setting.name == "C2"
+    (cx, cy), extent = workspace_frame(v)
+    for x, y in v.targets:
+        assert abs(y - cy) <= extent and abs(x - cx) <= extent / 0.8
+    if task == "tracking":
+        assert v.curve.shape == (400, 2)
+
+
+def test_results_table_summary_and_csv():
+    t = ResultsTable()
+    R = SimpleNamespace
+    for setting, T, D in (("C2", 1.0, 0.11), ("C2", 2.0, 0.12), ("C3", 3.0, 0.2)):
+        t.add("III", R(kind="positioning", setting=setting, target=0, T=T, D=D, L=None))
+    t.add("IV", R(kind="tracking", setting="C2", target=None, T=None, D=None, L=-2.5))
+    s = {(x.experiment, x.setting, x.measure): x for x in t.summary()}
+    assert s["III", "C2", "T"].mean == 1.5 and s["III", "C2", "T"].n == 2
+    assert s["III", "C2", "T"].sd == pytest.approx(math.sqrt(0.5))
+    assert math.isnan(s["III", "C3", "D"].sd) and s["IV", "C2", "L"].mean == -2.5
+    assert "| III | C2 | T (s) | 1.5 |" in t.markdown()
+    rows = list(csv.reader(io.StringIO(t.to_csv())))
+    assert rows[0][:4] == ["trial", "experiment", "task", "setting"]
+    assert rows[1][:5] == ["1", "III", "positioning", "C2", "0"] and float(rows[1][5]) == 1.0
+    assert rows[4][4] == "" and float(rows[4][7]) == -2.5
+    t.clear()
+    assert t.summary() == [] and "No trials" in t.markdown()
+
+
+def test_beep_is_a_short_wav():
+    with wave.open(io.BytesIO(beep_wav(880.0, 0.1)), "rb") as w:
+        assert w.getnchannels() == 1 and w.getframerate() == 8000 and w.getnframes() == 800
