@@ -18,9 +18,28 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
+import numpy as np
 import pymunk
 
 from .fivebar_kinematics import FiveBarConfig, FiveBarKinematics, Mat2, Vec2
+
+try:  # pymunk's own cffi bindings, the calls behind its property setters
+    from pymunk._chipmunk import lib as _cp
+
+    _LOWLEVEL = all(
+        hasattr(_cp, f)
+        for f in (
+            "cpBodyGetAngle",
+            "cpBodyGetPosition",
+            "cpBodyGetVelocityAtLocalPoint",
+            "cpBodySetTorque",
+            "cpBodyApplyForceAtLocalPoint",
+            "cpConstraintSetMaxForce",
+            "cpSpaceStep",
+        )
+    )
+except ImportError:  # pragma: no cover - another pymunk layout: public API only
+    _cp, _LOWLEVEL = None, False
 
 _TAU = 2.0 * math.pi
 
@@ -31,8 +50,20 @@ class FiveBarDevice:
     name = "A"
 
     def __init__(
-        self, config: FiveBarConfig | None = None, *, T: float | None = None, p: Vec2 = (0.0, 0.0)
+        self,
+        config: FiveBarConfig | None = None,
+        *,
+        T: float | None = None,
+        p: Vec2 = (0.0, 0.0),
+        lowlevel: bool = True,
     ) -> None:
+        """Device A at rest with the tool at p (m).
+
+        T overrides `config.T`. `lowlevel` lets the per-sample calls (step,
+        position, velocity, encoders) go straight to pymunk's cffi functions,
+        the same calls its properties make, without ~0.4 us of Python per
+        attribute (same physics, bit for bit; see the tests).
+        """
         config = config or FiveBarConfig()
         if T is not None:
             config = replace(config, T=T)
@@ -41,6 +72,8 @@ class FiveBarDevice:
         self.kinematics = FiveBarKinematics(self.config)
         q0 = self.kinematics.ik(0.0, 0.0)
         self._friction_q0 = q0  # joint angles at the workspace origin, rad
+        self._friction_k = _TAU / config.friction_period  # ripple wavenumber, 1/rad
+        self._lowlevel = lowlevel and _LOWLEVEL
         self._measured_key = -1
         self._k = 0  # steps since reset
         self.reset(p)
@@ -90,13 +123,19 @@ class FiveBarDevice:
         )
         for j in (*pivots, *stops, *self.friction):
             j.collide_bodies = False
-        for j in pivots:
+        for j in pivots:  # stops keep pymunk's default bias (a stiffer one opens the loop)
             j.error_bias = c.error_bias
         self._update_friction()
         space.add(*pivots, *stops, *self.friction)
         self.space = space
         self._tip = t0  # the tool, in the left distal body's frame
         self._tip_right = t1
+        # handles for the low-level hot path (None: public pymunk API)
+        self._hot = (
+            (pr0._body, pr1._body, di0._body, *(m._constraint for m in self.friction), space._space)
+            if self._lowlevel
+            else None
+        )
         self._k = 0
         self._measured_key = -1
 
@@ -107,7 +146,10 @@ class FiveBarDevice:
 
     def measured_joint_angles(self) -> Vec2:
         """Base joint angles as the encoders read them, rad."""
-        q1, q2 = self.proximal[0].angle, self.proximal[1].angle
+        if self._hot is not None:
+            q1, q2 = _cp.cpBodyGetAngle(self._hot[0]), _cp.cpBodyGetAngle(self._hot[1])
+        else:
+            q1, q2 = self.proximal[0].angle, self.proximal[1].angle
         r = self.config.encoder_resolution
         if r > 0.0:
             q1 = round(q1 / r) * r
@@ -132,14 +174,21 @@ class FiveBarDevice:
 
     def position(self) -> Vec2:
         """True tool position: tip of the left distal link, m."""
+        r = self._tip[0]
+        if self._hot is not None:
+            h = self._hot[2]
+            c, a = _cp.cpBodyGetPosition(h), _cp.cpBodyGetAngle(h)
+            return (c.x + r * math.cos(a), c.y + r * math.sin(a))
         b = self.distal[0]
         x, y = b.position
-        r = self._tip[0]
         return (x + r * math.cos(b.angle), y + r * math.sin(b.angle))
 
     def velocity(self) -> Vec2:
         """True tool velocity, m/s."""
-        v = self.distal[0].velocity_at_local_point(self._tip)
+        if self._hot is not None:
+            v = _cp.cpBodyGetVelocityAtLocalPoint(self._hot[2], self._tip)
+        else:
+            v = self.distal[0].velocity_at_local_point(self._tip)
         return (v.x, v.y)
 
     def step(self, fx: float, fy: float, hx: float, hy: float, tau: Vec2 | None) -> None:
@@ -148,6 +197,9 @@ class FiveBarDevice:
         (fx, fy) is the robot force J^-T tau already contained in tau; it is
         not applied again.
         """
+        if self._hot is not None:
+            self._step_lowlevel(hx, hy, tau)
+            return
         p0, p1 = self.proximal
         m0, m1 = self.friction
         m0.max_force = self.friction_torque(0, p0.angle)
@@ -161,6 +213,22 @@ class FiveBarDevice:
             cs, sn = math.cos(a), math.sin(a)
             b.apply_force_at_local_point((cs * hx + sn * hy, cs * hy - sn * hx), self._tip)
         self.space.step(self.T)
+        self._k += 1
+
+    def _step_lowlevel(self, hx: float, hy: float, tau: Vec2 | None) -> None:
+        """`step` through pymunk's cffi calls: same operations, same order."""
+        b0, b1, bd, c0, c1, space = self._hot  # type: ignore[misc]
+        cp = _cp
+        cp.cpConstraintSetMaxForce(c0, self.friction_torque(0, cp.cpBodyGetAngle(b0)))
+        cp.cpConstraintSetMaxForce(c1, self.friction_torque(1, cp.cpBodyGetAngle(b1)))
+        if tau is not None:
+            cp.cpBodySetTorque(b0, tau[0])
+            cp.cpBodySetTorque(b1, tau[1])
+        if hx != 0.0 or hy != 0.0:
+            a = cp.cpBodyGetAngle(bd)
+            cs, sn = math.cos(a), math.sin(a)
+            cp.cpBodyApplyForceAtLocalPoint(bd, (cs * hx + sn * hy, cs * hy - sn * hx), self._tip)
+        cp.cpSpaceStep(space, self.T)
         self._k += 1
 
     def segments(self) -> list[tuple[Vec2, Vec2]]:
@@ -191,10 +259,10 @@ class FiveBarDevice:
     def friction_torque(self, i: int, q: float) -> float:
         """Static friction torque of base joint i (0 left, 1 right) at angle q, N m."""
         c = self.config
-        phase = _TAU * (q - self._friction_q0[i]) / c.friction_period
+        phase = self._friction_k * (q - self._friction_q0[i])
         return c.friction_mean[i] + c.friction_ripple[i] * math.cos(phase)
 
-    def tool_inertia(self):
+    def tool_inertia(self) -> np.ndarray:
         """Operational-space inertia (2x2 ndarray, kg) at the measured configuration."""
         return self.kinematics.tool_inertia(*self.measured_joint_angles())
 

@@ -221,3 +221,23 @@ def test_two_runs_are_identical():
         return out
 
     assert run() == run()
+
+
+def test_lowlevel_hot_path_is_the_public_api_bit_for_bit():
+    def run(lowlevel: bool):
+        dev = FiveBar(CFG, p=(0.0, -0.05), lowlevel=lowlevel)
+        out = []
+        for k in range(3000):
+            tgt = (0.15 * math.sin(0.003 * k), -0.05 + 0.1 * math.sin(0.002 * k))
+            tau = (3.0 * math.sin(0.01 * k), -2.0) if k % 3 else None
+            dev.step(0.0, 0.0, *grip_force(dev, tgt), tau)
+            out.append(
+                (*dev.measured_joint_angles(), *dev.position(), *dev.velocity(), *dev.jacobian())
+            )
+        return out, dev
+
+    fast, dev_fast = run(True)
+    slow, dev_slow = run(False)
+    assert dev_fast._hot is not None and dev_slow._hot is None
+    assert fast == slow
+    assert math.dist(fast[-1][2:4], (0.0, -0.05)) > 0.01
