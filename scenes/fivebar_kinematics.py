@@ -221,6 +221,32 @@ class FiveBarKinematics:
         t1, t2 = self.branch_tips(q)
         return t1 - t2
 
+    def solve_passive(
+        self, q1: float, q2: float, guess: Vec2 | None = None, tol: float = 1e-13
+    ) -> Vec2:
+        """Elbow angles (q3, q4) closing the loop, by Newton on the pinocchio model.
+
+        The general-purpose counterpart of `assemble` (which is closed form):
+        r(q_p) = tip1 - tip2, dq_p = -Jc_p^-1 r. `guess` defaults to the
+        elbows at the workspace origin, which selects the working mode.
+        """
+        m, d = self.model, self.data
+        f1, f2 = self.tip_frames
+        q3, q4 = guess if guess is not None else self.passive(*self.ik(0.0, 0.0))
+        for _ in range(50):
+            q = np.array((q1, q3, q2, q4))
+            pin.computeJointJacobians(m, d, q)
+            pin.updateFramePlacements(m, d)
+            r = d.oMf[f1].translation[:2] - d.oMf[f2].translation[:2]
+            if float(np.hypot(*r)) < tol:
+                return (_wrap(q3), _wrap(q4))
+            j1 = pin.getFrameJacobian(m, d, f1, self._world)
+            j2 = pin.getFrameJacobian(m, d, f2, self._world)
+            jc_p = np.column_stack((j1[:2, 1], -j2[:2, 3]))
+            dq = -np.linalg.solve(jc_p, r)
+            q3, q4 = q3 + float(dq[0]), q4 + float(dq[1])
+        raise ValueError(f"loop closure did not converge at q = ({q1!r}, {q2!r})")
+
     def _s_and_j1(
         self, q1: float, q2: float, q3: float, q4: float
     ) -> tuple[tuple[tuple[float, float], tuple[float, float]], list[list[float]]]:

@@ -81,6 +81,11 @@ def test_pinocchio_closes_the_loop_at_the_closed_form_assembly():
         assert tip1 == pytest.approx(KIN.fk(*q), abs=1e-12)
 
 
+def test_newton_closure_on_pinocchio_finds_the_closed_form_elbows():
+    for q in random_configs(100, seed=5):
+        assert KIN.solve_passive(*q) == pytest.approx(KIN.passive(*q), abs=1e-10)
+
+
 def test_working_mode_elbows_out_tool_beyond_elbows():
     q1, q2 = KIN.ik(0.0, 0.0)
     (e1x, e1y), (e2x, e2y) = KIN.elbows(q1, q2)
