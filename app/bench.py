@@ -65,6 +65,12 @@ def cases() -> dict[str, Callable[[], object]]:
     world.start_trial(0)
     scripted = make_world("III", "C2", driver=ScriptedHand())
     scripted.start_trial(0)
+    from scenes.fivebar import FiveBar
+
+    five = FiveBar(T=1e-3, p=(0.0, -0.06))
+    a_world = make_world("I", "C2")  # device A, torque-limited PSMC, hand gripping still
+    a_world.hand.grab((0.02, -0.05))
+    a_world.start_trial(0)
     return {
         "psmc_step_us": lambda: psmc_step(psmc, s, 0.05, 0.05, 0.011, 0.021),
         "pd_step_us": lambda: pd_step(pd, s, 0.05, 0.05, 0.011, 0.021),
@@ -74,6 +80,9 @@ def cases() -> dict[str, Callable[[], object]]:
         "TorqueLimitedPSMC.step_us": lambda: c_tl.step(pd_, p_, J),
         "world_step_point_tool_psmc_us": world.step,
         "world_step_scripted_hand_us": scripted.step,
+        "fivebar_step_us": lambda: five.step(0.0, 0.0, 20.0, 5.0, (1.0, -1.0)),
+        "fivebar_measure_us": lambda: five.kinematics.measure(*five.measured_joint_angles()),
+        "world_step_fivebar_tl_psmc_us": a_world.step,
     }
 
 
@@ -83,6 +92,7 @@ def run(args) -> int:
     out = {name: median_us(fn, args.number, args.repeats) for name, fn in cases().items()}
     T = 1 / 1600
     out["real_time_factor_point_tool_T_1600Hz"] = T * 1e6 / out["world_step_point_tool_psmc_us"]
+    out["real_time_factor_fivebar_T_1ms"] = 1e3 / out["world_step_fivebar_tl_psmc_us"]
     if args.json:
         print(json.dumps({k: round(v, 4) for k, v in out.items()}))
     else:
