@@ -39,9 +39,9 @@ import os
 import shutil
 import socket
 import subprocess
-import sys
 import threading
 import urllib.parse
+import uuid
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Literal
@@ -95,21 +95,38 @@ def sim_time_ns(t: np.ndarray | float) -> np.ndarray:
     return np.rint(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64)
 
 
+class _Stream:
+    """One RecordingStream with its own batch size and decimation state."""
+
+    def __init__(self, rec: rr.RecordingStream, batch_rows: int) -> None:
+        self.rec = rec
+        self.batch_rows = batch_rows
+        self.pending: list[np.ndarray] = []
+        self.n_pending = 0
+        self.derived_phase = 0  # samples sent, mod DERIVED_EVERY
+        self.workspace_phase = 0  # samples sent, mod WORKSPACE_EVERY
+        self.last: np.ndarray | None = None  # newest sample sent (joins workspace pieces)
+        self.limits_sent = False
+
+
 class Telemetry:
-    """One session's telemetry: a private RecordingStream and its sinks.
+    """One session's telemetry: private RecordingStreams and their sinks.
 
     record: write everything to this `.rrd` (closed cleanly by `close`).
     live: "off"; "grpc" (a gRPC server on `host` that a viewer can connect to,
     `grpc_uri`); "web" (plus rerun's web viewer on `host`, `viewer_url`);
-    "spawn" (plus a native viewer window; needs a display).
+    "spawn" (plus a native viewer window where a display exists).
     server_memory_limit bounds what the gRPC server keeps for late viewers.
 
     Feed samples with `append` / `extend` / `extend_array` from the session
-    thread; they are sent every `flush_rows` samples (default: 200 with a live
-    sink, 1600 for a file alone) and on `flush` / `close`, or, with
-    `flush_interval_s`, by a flusher thread that often (the callers only buffer).
+    thread. The live stream gets them in batches of `flush_rows` (default 200:
+    125 ms at 1600 Hz), the file in batches of `file_flush_rows` (default 1600:
+    fewer, bigger chunks make smaller files and a smaller footer in memory);
+    with both, they are two RecordingStreams of the same recording id. With
+    `flush_interval_s` a flusher thread sends what is due that often and the
+    callers only buffer. `flush()` and `close()` send everything.
     plots=False logs the schema only (no |f|, |e|, limits, workspace).
-    `log_settings`, `trial_start`, `trial_end` may be called from any thread.
+    `log_settings`, `trial_*` may be called from any thread.
     """
 
     def __init__(
@@ -122,20 +139,20 @@ class Telemetry:
         grpc_port: int = 0,
         web_port: int = 0,
         server_memory_limit: str = DEFAULT_SERVER_MEMORY_LIMIT,
-        flush_rows: int | None = None,
-        application_id: str = APPLICATION_ID,
-        recording_id: str | None = None,
-        has_tau: bool | None = None,
-        blueprint: bool = True,
+        flush_rows: int = DEFAULT_FLUSH_ROWS,
+        file_flush_rows: int = FILE_FLUSH_ROWS,
         flush_interval_s: float | None = None,
         plots: bool = True,
+        has_tau: bool | None = None,
+        blueprint: bool = True,
+        application_id: str = APPLICATION_ID,
+        recording_id: str | None = None,
     ) -> None:
         if live not in LIVE_MODES:
             raise ValueError(f"live must be one of {LIVE_MODES}, got {live!r}")
-        if flush_rows is None:
-            flush_rows = DEFAULT_FLUSH_ROWS if live != "off" else FILE_FLUSH_ROWS
-        if flush_rows < 1:
-            raise ValueError(f"flush_rows must be >= 1, got {flush_rows!r}")
+        for name, rows in (("flush_rows", flush_rows), ("file_flush_rows", file_flush_rows)):
+            if rows < 1:
+                raise ValueError(f"{name} must be >= 1, got {rows!r}")
         if flush_interval_s is not None and not (0 < flush_interval_s < math.inf):
             raise ValueError(f"flush_interval_s must be > 0 s or None, got {flush_interval_s!r}")
         self.path = Path(record) if record is not None else None
@@ -143,47 +160,47 @@ class Telemetry:
         self.grpc_uri: str | None = None
         self.viewer_url: str | None = None
         self.viewer: ViewerProcess | None = None
-        # With a flusher thread, append/extend only buffer (up to a cap that bounds memory).
         self._plots = bool(plots)
-        self._flush_rows = int(flush_rows) if flush_interval_s is None else MAX_BUFFER_ROWS
-        self._flusher: threading.Thread | None = None
-        self._stop_flusher = threading.Event()
-        self._has_tau = has_tau
+        self._has_tau = has_tau if has_tau is not None else _infer_has_tau(settings or {})
         self._lock = threading.RLock()
         self._buf: list[Sample] = []
-        self._pending: list[np.ndarray] = []
         self._settings: dict[str, object] | None = None
         self._limits = (math.nan,) * 6  # F, -F, F/K, -F/K, F_tau, -F_tau
-        self._limits_sent = False
-        self._last: np.ndarray | None = None  # last sample row sent (workspace continuity)
-        self._derived_phase = 0  # sample count mod DERIVED_EVERY
-        self._workspace_phase = 0
         self._open_trial: int | str | None = None  # the trial started and not yet ended
-        self._trials = 0  # trials marked by log_trial
+        self._trials = 0  # the highest trial number marked
         self._closed = False
+        self._flusher: threading.Thread | None = None
+        self._stop_flusher = threading.Event()
 
-        if self._has_tau is None and settings is not None:
-            self._has_tau = _infer_has_tau(settings)
-        self.rec = rr.RecordingStream(application_id, recording_id=recording_id)
-        self.rec.set_log_time_enabled(False)  # one timeline: sim_time
-        self.rec.set_log_tick_enabled(False)
-        sinks: list[rr.FileSink | rr.GrpcServerSink] = []
-        if self.path is not None:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            sinks.append(rr.FileSink(str(self.path)))
+        recording_id = recording_id or uuid.uuid4().hex
+        self._streams: list[_Stream] = []
         if live != "off":
             port = grpc_port or free_port(host)
-            sinks.append(
-                rr.GrpcServerSink(bind_ip=host, port=port, server_memory_limit=server_memory_limit)
+            sink = rr.GrpcServerSink(
+                bind_ip=host, port=port, server_memory_limit=server_memory_limit
+            )
+            self._streams.append(
+                _Stream(_recording(application_id, recording_id, sink), flush_rows)
             )
             self.grpc_uri = f"rerun+http://{_url_host(host)}:{port}/proxy"
+        if self.path is not None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            sink = rr.FileSink(str(self.path))
+            rec = _recording(application_id, recording_id, sink)
+            self._streams.append(_Stream(rec, file_flush_rows))
         # Without a sink a RecordingStream buffers everything in memory: stay silent instead.
-        self.enabled = bool(sinks)
+        self.enabled = bool(self._streams)
+        # With a flusher thread, append/extend only buffer (up to a cap that bounds memory).
+        self._buffer_rows = (
+            MAX_BUFFER_ROWS
+            if flush_interval_s is not None
+            else min((s.batch_rows for s in self._streams), default=MAX_BUFFER_ROWS)
+        )
         if self.enabled:
-            self.rec.set_sinks(*sinks)
             if blueprint:
                 bp = make_blueprint(has_tau=self._has_tau is not False, live=True)
-                self.rec.send_blueprint(bp, make_active=True, make_default=True)
+                for s in self._streams:
+                    s.rec.send_blueprint(bp, make_active=True, make_default=True)
             self._log_styles()
         if settings is not None:
             self.log_settings(settings)
@@ -197,24 +214,36 @@ class Telemetry:
         elif live == "spawn":
             self.viewer = start_native_viewer(self.grpc_uri)
 
+    @property
+    def buffered(self) -> int:
+        """Samples not yet sent to every sink."""
+        with self._lock:
+            return len(self._buf) + max((s.n_pending for s in self._streams), default=0)
+
+    @property
+    def recordings(self) -> list[rr.RecordingStream]:
+        """The RecordingStreams (live first, then file), all with the same recording id."""
+        return [s.rec for s in self._streams]
+
     # -- samples --------------------------------------------------------------
 
     def append(self, sample: Sample) -> None:
-        """Buffer one sample; sends a batch every `flush_rows` samples."""
+        """Buffer one sample; what is due is sent every few hundred samples."""
         with self._lock:
-            buf = self._buf
-            buf.append(sample)
-            if len(buf) >= self._flush_rows:
-                self._take_buffer()
-                self._send_pending()
+            self._buf.append(sample)
+            if len(self._buf) >= self._buffer_rows:
+                self._send_due(force=False)
 
     def extend(self, samples: Iterable[Sample]) -> None:
         """Buffer many samples (e.g. the result of `world.run(n)`)."""
         with self._lock:
             self._buf.extend(samples)
-            if len(self._buf) >= self._flush_rows:
-                self._take_buffer()
-                self._send_pending()
+            if len(self._buf) >= self._buffer_rows:
+                self._send_due(force=False)
+
+    def log_samples(self, samples: Iterable[Sample]) -> None:
+        """Same as `extend`."""
+        self.extend(samples)
 
     def extend_array(self, array: np.ndarray) -> None:
         """Buffer samples already stacked by `samples_to_array` (n, len(FIELDS))."""
@@ -223,40 +252,45 @@ class Telemetry:
             raise ValueError(f"array must have shape (n, {len(FIELDS)}), got {array.shape}")
         with self._lock:
             self._take_buffer()
-            self._pending.append(array)
-            if sum(len(a) for a in self._pending) >= self._flush_rows:
-                self._send_pending()
+            self._queue(array)
+            self._send_due(force=False)
 
     def flush(self) -> None:
-        """Send every buffered sample now (one send_columns per entity)."""
+        """Send every buffered sample now, to every sink."""
         with self._lock:
-            self._take_buffer()
-            self._send_pending()
+            self._send_due(force=True)
 
     def _flush_loop(self, interval: float) -> None:
         while not self._stop_flusher.wait(interval):
             try:
-                self.flush()
+                with self._lock:
+                    self._send_due(force=False)
             except Exception:  # telemetry must never take the session down
                 log.exception("telemetry flush failed")
 
     def _take_buffer(self) -> None:
         buf, self._buf = self._buf, []
         if buf:
-            self._pending.append(np.asarray(buf, dtype=np.float64))
+            self._queue(np.asarray(buf, dtype=np.float64))
 
-    def _send_pending(self) -> None:
-        if self._closed or not self.enabled or not self._pending:
-            self._pending = []
+    def _queue(self, a: np.ndarray) -> None:
+        if len(a) == 0 or self._closed or not self.enabled:
             return
-        a = self._pending[0] if len(self._pending) == 1 else np.concatenate(self._pending)
-        self._pending = []
-        if len(a) == 0:
-            return
-        self._send(a)
+        for s in self._streams:
+            s.pending.append(a)
+            s.n_pending += len(a)
 
-    def _send(self, a: np.ndarray) -> None:
-        send = self.rec.send_columns
+    def _send_due(self, *, force: bool) -> None:
+        """Send each stream's pending samples if its batch is full (or force)."""
+        self._take_buffer()
+        for s in self._streams:
+            if s.pending and (force or s.n_pending >= s.batch_rows):
+                a = s.pending[0] if len(s.pending) == 1 else np.concatenate(s.pending)
+                s.pending, s.n_pending = [], 0
+                self._send(s, a)
+
+    def _send(self, s: _Stream, a: np.ndarray) -> None:
+        send = s.rec.send_columns
         ns = sim_time_ns(a[:, _T])
         times = [_Times(ns)]
         for path, cols in _SIGNAL_COLS.items():
@@ -269,44 +303,55 @@ class Telemetry:
             send(TAU, times, [_scalars(a[:, _TAU_COLS])])
         send(SATURATED, times, [_scalars(a[:, _SAT])])
         if self._plots:
-            self._send_plots(a, ns)
+            self._send_plots(s, a, ns)
 
-    def _send_plots(self, a: np.ndarray, ns: np.ndarray) -> None:
+    def _send_plots(self, s: _Stream, a: np.ndarray, ns: np.ndarray) -> None:
         """What only the teaching layout needs: |f|, |e|, the limits, the workspace."""
-        send = self.rec.send_columns
-        start = (-self._derived_phase) % DERIVED_EVERY  # every DERIVED_EVERY-th of the session
-        self._derived_phase = (self._derived_phase + len(a)) % DERIVED_EVERY
+        start = (-s.derived_phase) % DERIVED_EVERY  # every DERIVED_EVERY-th of the session
+        s.derived_phase = (s.derived_phase + len(a)) % DERIVED_EVERY
         if start < len(a):
             sub = a[start::DERIVED_EVERY]
             norms = np.column_stack(
                 (np.hypot(sub[:, _FX], sub[:, _FY]), np.hypot(sub[:, _EX], sub[:, _EY]))
             )
-            send(DERIVED, [_Times(ns[start::DERIVED_EVERY])], [_scalars(norms)])
-        self._send_limits(ns[-1:] if self._limits_sent else ns[[0, -1]])
-        self._send_workspace(a, ns[-1:])
+            s.rec.send_columns(DERIVED, [_Times(ns[start::DERIVED_EVERY])], [_scalars(norms)])
+        self._send_limits(s, ns[-1:] if s.limits_sent else ns[[0, -1]])
+        self._send_workspace(s, a, ns[-1:])
 
-    def _send_limits(self, ns: np.ndarray) -> None:
+    def _send_limits(self, s: _Stream, ns: np.ndarray) -> None:
         col = np.tile(self._limits, (len(ns), 1))
-        self.rec.send_columns(LIMITS, [_Times(ns)], [_scalars(col)])
-        self._limits_sent = True
+        s.rec.send_columns(LIMITS, [_Times(ns)], [_scalars(col)])
+        s.limits_sent = True
 
-    def _send_workspace(self, a: np.ndarray, t_ns: np.ndarray) -> None:
+    def _send_workspace(self, s: _Stream, a: np.ndarray, t_ns: np.ndarray) -> None:
         """One decimated piece of each path for this batch (joined to the previous
         piece), and the newest tool, proxy and desired points."""
-        start = (-self._workspace_phase) % WORKSPACE_EVERY
-        self._workspace_phase = (self._workspace_phase + len(a)) % WORKSPACE_EVERY
+        start = (-s.workspace_phase) % WORKSPACE_EVERY
+        s.workspace_phase = (s.workspace_phase + len(a)) % WORKSPACE_EVERY
         keep = list(range(start, len(a), WORKSPACE_EVERY))
         if not keep or keep[-1] != len(a) - 1:
             keep.append(len(a) - 1)  # the piece ends at the newest sample
         rows = a[keep]
-        if self._last is not None:
-            rows = np.vstack([self._last[None, :], rows])  # joins the previous piece
-        self._last = a[-1].copy()
+        if s.last is not None:
+            rows = np.vstack([s.last[None, :], rows])  # joins the previous piece
+        s.last = a[-1].copy()
         times = [_Times(t_ns)]
         strips = [rows[:, _SIGNAL_COLS[f"signals/{n}"]] for n in _PATHS]
-        self.rec.send_columns("workspace/paths", times, [_strips(strips)])
+        s.rec.send_columns("workspace/paths", times, [_strips(strips)])
         now = a[-1, [i for n in _PATHS for i in _SIGNAL_COLS[f"signals/{n}"]]]
-        self.rec.send_columns("workspace/now", times, [_points(now.reshape(3, 2))])
+        s.rec.send_columns("workspace/now", times, [_points(now.reshape(3, 2))])
+
+    def _log(self, path: str, *parts: object, t_ns: int | None = None) -> None:
+        """rr.log to every stream: static when t_ns is None, else at sim time t_ns."""
+        for s in self._streams:
+            if t_ns is None:
+                s.rec.log(path, *parts, static=True)
+                continue
+            s.rec.set_time(TIMELINE, duration=np.timedelta64(t_ns, "ns"))
+            try:
+                s.rec.log(path, *parts)
+            finally:
+                s.rec.reset_time()
 
     # -- settings and trials --------------------------------------------------
 
@@ -314,13 +359,12 @@ class Telemetry:
         """Log the session settings (device, controller, K, B, H, F or F_tau, T, scene,
         setting name): static under `session` the first time; afterwards, only if
         something changed, on `sim_time` under `session/changes` at t (s; default: the
-        newest sample sent). Also moves the plotted limits (F, F/K, F_tau)."""
+        newest sample's time). Also moves the plotted limits (F, F/K, F_tau)."""
         settings = dict(settings)
         with self._lock:
             if self._closed:
                 return
-            self._take_buffer()
-            self._send_pending()  # samples so far were made under the old settings
+            self._send_due(force=True)  # the samples so far ran under the old settings
             old = self._settings
             changed = {k: v for k, v in settings.items() if old is None or old.get(k) != v}
             changed.update({k: None for k in (old or {}) if k not in settings})
@@ -333,36 +377,32 @@ class Telemetry:
             values = _any_values(settings)
             doc = rr.TextDocument(_settings_markdown(settings), media_type="text/markdown")
             if old is None:
-                self.rec.log("session", rr.AnyValues(**values), doc, static=True)
+                self._log("session", rr.AnyValues(**values), doc)
                 return
             if t is not None:
                 t_ns = int(sim_time_ns(t))
             else:
-                t_ns = int(sim_time_ns(self._last[_T])) if self._last is not None else 0
+                last = self._streams[0].last
+                t_ns = int(sim_time_ns(last[_T])) if last is not None else 0
             text = "settings: " + ", ".join(
                 f"{k} {_fmt(old.get(k))} -> {_fmt(v)}" for k, v in changed.items()
             )
-            self.rec.set_time(TIMELINE, duration=np.timedelta64(t_ns, "ns"))
-            try:
-                self.rec.log(
-                    "session/changes",
-                    rr.AnyValues(**values, changed=",".join(sorted(changed))),
-                    rr.TextLog(text, level="INFO"),
-                    doc,
-                )
-            finally:
-                self.rec.reset_time()
-            if self._plots and self._limits_sent:
-                self._send_limits(np.array([t_ns], dtype=np.int64))
+            self._log(
+                "session/changes",
+                rr.AnyValues(**values, changed=",".join(sorted(changed))),
+                rr.TextLog(text, level="INFO"),
+                doc,
+                t_ns=t_ns,
+            )
+            if self._plots:
+                for s in self._streams:
+                    if s.limits_sent:
+                        self._send_limits(s, np.array([t_ns], dtype=np.int64))
 
     @property
     def settings(self) -> dict[str, object] | None:
         """The settings logged last (a copy), or None."""
         return dict(self._settings) if self._settings is not None else None
-
-    def log_samples(self, samples: Iterable[Sample]) -> None:
-        """Same as `extend`."""
-        self.extend(samples)
 
     def log_trial(self, result: object) -> None:
         """Mark a finished trial (a `scenes.tasks.TrialResult`) with its metrics; its
@@ -411,16 +451,13 @@ class Telemetry:
         t_ns = int(sim_time_ns(t))
         parts = ", ".join(f"{k}={_fmt(v)}" for k, v in info.items())
         text = f"trial {trial} {event}" + (f": {parts}" if parts else "")
-        self.rec.set_time(TIMELINE, duration=np.timedelta64(t_ns, "ns"))
-        try:
-            self.rec.log(
-                "trials",
-                rr.AnyValues(event=event, trial=str(trial), **_any_values(info)),
-                rr.TextLog(text, level="INFO"),
-            )
-            self.rec.log("trials/active", rr.Scalars([1.0 if event == "start" else 0.0]))
-        finally:
-            self.rec.reset_time()
+        self._log(
+            "trials",
+            rr.AnyValues(event=event, trial=str(trial), **_any_values(info)),
+            rr.TextLog(text, level="INFO"),
+            t_ns=t_ns,
+        )
+        self._log("trials/active", rr.Scalars([1.0 if event == "start" else 0.0]), t_ns=t_ns)
 
     @property
     def open_trial(self) -> int | str | None:
@@ -437,11 +474,11 @@ class Telemetry:
         with self._lock:
             if self._closed:
                 return
-            self._take_buffer()
-            self._send_pending()
+            self._send_due(force=True)
             self._closed = True
-            self.rec.flush()
-            self.rec.disconnect()
+            for s in self._streams:
+                s.rec.flush()
+                s.rec.disconnect()
 
     @property
     def closed(self) -> bool:
@@ -455,29 +492,35 @@ class Telemetry:
 
     def _log_tau_styles(self) -> None:
         for path in _TAU_STYLES:
-            self.rec.log(path, _STYLES[path], static=True)
+            self._log(path, _STYLES[path])
 
     def _log_styles(self) -> None:
         """Names, colours and step interpolation of every plotted series, static."""
         for path, style in _STYLES.items():
             if path not in _TAU_STYLES and (self._plots or not path.startswith(_PLOT_ONLY)):
-                self.rec.log(path, style, static=True)
+                self._log(path, style)
         if self._has_tau:
             self._log_tau_styles()
         if not self._plots:
             return
         colors = [_BLUE, _ORANGE, _GREEN]
-        self.rec.log(
+        self._log(
             "workspace/now",
             rr.Points2D.from_fields(colors=colors, labels=list(_PATHS), radii=[-4.0]),
-            static=True,
         )
-        self.rec.log(
-            "workspace/paths", rr.LineStrips2D.from_fields(colors=colors, radii=[-1.5]), static=True
-        )
+        self._log("workspace/paths", rr.LineStrips2D.from_fields(colors=colors, radii=[-1.5]))
         # Workspace y points up, rerun's 2-D views point y down: mirror below the origin.
         for path in ("workspace/paths", "workspace/now"):
-            self.rec.log(path, rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
+            self._log(path, rr.Transform3D(scale=[1.0, -1.0, 1.0]))
+
+
+def _recording(application_id: str, recording_id: str, sink: object) -> rr.RecordingStream:
+    """A private RecordingStream (never rerun's global one) feeding one sink."""
+    rec = rr.RecordingStream(application_id, recording_id=recording_id)
+    rec.set_log_time_enabled(False)  # one timeline: sim_time
+    rec.set_log_tick_enabled(False)
+    rec.set_sinks(sink)
+    return rec
 
 
 # -- worlds ---------------------------------------------------------------------
@@ -865,13 +908,13 @@ def start_web_viewer(
 
 def start_native_viewer(
     grpc_uri: str | None, *, memory_limit: str = DEFAULT_VIEWER_MEMORY_LIMIT
-) -> ViewerProcess:
-    """A native viewer window reading the given gRPC stream (needs a display)."""
+) -> ViewerProcess | None:
+    """A native viewer window reading the given gRPC stream; None (and a warning
+    naming the stream to connect to) when there is no display."""
     if not has_display():
-        print(
-            "rerun: no display (DISPLAY / WAYLAND_DISPLAY unset), not spawning a viewer",
-            file=sys.stderr,
-        )
+        log.warning("no display (DISPLAY / WAYLAND_DISPLAY unset): not opening a rerun viewer; "
+                    "connect one with: rerun %s", grpc_uri)  # fmt: skip
+        return None
     args = ["--bind", "127.0.0.1", "--memory-limit", memory_limit]
     return ViewerProcess([*args, *([grpc_uri] if grpc_uri else [])])
 

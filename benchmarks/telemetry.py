@@ -94,9 +94,13 @@ def overhead(samples: list[Sample], folder: Path, repeats: int) -> dict[str, flo
     rrd = folder / "o.rrd"
     for name, kw in {
         "file, batches of 1600": {"record": rrd},
-        "file, batches of 200": {"record": rrd, "flush_rows": 200},
-        "file, batches of 200, schema only": {"record": rrd, "flush_rows": 200, "plots": False},
-        "file+grpc, batches of 200": {"record": rrd, "live": "grpc"},
+        "file, batches of 200": {"record": rrd, "file_flush_rows": 200},
+        "file, batches of 200, schema only": {
+            "record": rrd,
+            "file_flush_rows": 200,
+            "plots": False,
+        },
+        "grpc (batches of 200) + file (1600)": {"record": rrd, "live": "grpc"},
     }.items():
         best = float("inf")
         for _ in range(repeats):
@@ -126,7 +130,7 @@ def size(a: np.ndarray, folder: Path, experiment: str) -> dict[str, float]:
     samples = shifted(a, 0)
     for name, kw in {
         "batches of 1600": {},
-        "batches of 200 (live)": {"flush_rows": 200},
+        "batches of 200 (as live)": {"file_flush_rows": 200},
         "batches of 1600, schema only": {"plots": False},
     }.items():
         path = folder / f"{experiment}_{len(out)}.rrd"

@@ -89,7 +89,7 @@ def duration_type(path: Path, entity: str) -> str:
 def recording(tmp_path: Path) -> tuple[Path, list[Sample]]:
     path = tmp_path / "session.rrd"
     samples = synthetic(1237)  # not a multiple of the batch size
-    with Telemetry(record=path, settings=SETTINGS, flush_rows=200) as tel:
+    with Telemetry(record=path, settings=SETTINGS, file_flush_rows=200) as tel:
         tel.trial_start(0.1, target=2)
         for s in samples[:700]:
             tel.append(s)
@@ -192,10 +192,10 @@ def test_point_tool_has_no_tau_entity(tmp_path: Path) -> None:
 def test_extend_array_records_the_same_values_as_append(tmp_path: Path) -> None:
     samples = synthetic(333)
     a, b = tmp_path / "a.rrd", tmp_path / "b.rrd"
-    with Telemetry(record=a, settings=SETTINGS, flush_rows=64) as tel:
+    with Telemetry(record=a, settings=SETTINGS, file_flush_rows=64) as tel:
         for s in samples:
             tel.append(s)
-    with Telemetry(record=b, settings=SETTINGS, flush_rows=1000) as tel:
+    with Telemetry(record=b, settings=SETTINGS, file_flush_rows=1000) as tel:
         tel.extend_array(samples_to_array(samples))
     ra, rb = read_back(a), read_back(b)
     for entity in SCHEMA_ENTITIES:
@@ -251,19 +251,19 @@ def test_without_sinks_nothing_is_kept(tmp_path: Path) -> None:
     tel.trial_start(0.0)
     tel.trial_end(0.5, {"T": 0.4})
     tel.close()
-    assert tel._buf == [] and tel._pending == []
+    assert tel.buffered == 0
 
 
 def test_a_flusher_thread_sends_without_the_caller_flushing(tmp_path: Path) -> None:
     path = tmp_path / "thread.rrd"
-    tel = Telemetry(record=path, settings=SETTINGS, flush_interval_s=0.02)
+    tel = Telemetry(record=path, settings=SETTINGS, flush_interval_s=0.02, file_flush_rows=20)
     try:
         tel.extend(synthetic(30))
         for _ in range(200):
-            if not tel._buf and not tel._pending:
+            if tel.buffered == 0:
                 break
             time.sleep(0.01)
-        assert not tel._buf and not tel._pending
+        assert tel.buffered == 0
     finally:
         tel.close()
     assert len(series(read_back(path)["signals/p"])[0]) == 30

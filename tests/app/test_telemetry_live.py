@@ -81,6 +81,9 @@ def test_grpc_server_and_file_at_once_bind_loopback_only(tmp_path: Path) -> None
         port = port_of(tel.grpc_uri)
         wait_for("127.0.0.1", port)
         assert_loopback_only(port)
+        # the live stream and the file are one recording (two streams, one id)
+        assert len(tel.recordings) == 2
+        assert len({rec.get_recording_id() for rec in tel.recordings}) == 1
         tel.extend(synthetic(500))
     finally:
         tel.close()
@@ -140,5 +143,16 @@ def test_explicit_host_and_port_are_used(host: str) -> None:
     try:
         assert tel.grpc_uri == f"rerun+http://{host}:{port}/proxy"
         wait_for(host, port)
+    finally:
+        tel.close()
+
+
+def test_spawn_without_a_display_keeps_serving_grpc(monkeypatch) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    tel = Telemetry(live="spawn", settings=SETTINGS)
+    try:
+        assert tel.viewer is None  # no window to open
+        wait_for("127.0.0.1", port_of(tel.grpc_uri))  # a viewer can still connect
     finally:
         tel.close()
