@@ -75,7 +75,7 @@ SCHEMA_ENTITIES: tuple[str, ...] = (*SIGNALS, TAU, SATURATED)
 DERIVED = "derived/norms"
 LIMITS = "limits"
 
-DEFAULT_SERVER_MEMORY_LIMIT = "256MiB"  # gRPC server buffer for late viewers; oldest dropped
+DEFAULT_SERVER_MEMORY_LIMIT = "64MiB"  # gRPC server's buffer for late viewers, oldest dropped
 DEFAULT_VIEWER_MEMORY_LIMIT = "1GiB"  # native viewer's own store limit (spawn mode)
 DEFAULT_FLUSH_ROWS = 200  # samples per send_columns batch: 125 ms at 1600 Hz, 200 ms at 1 kHz
 FILE_FLUSH_ROWS = 1600  # without a live viewer: bigger chunks, smaller files (1 s at 1600 Hz)
@@ -166,6 +166,8 @@ class Telemetry:
         self._buf: list[Sample] = []
         self._settings: dict[str, object] | None = None
         self._limits = (math.nan,) * 6  # F, -F, F/K, -F/K, F_tau, -F_tau
+        self._offset_ns = 0  # added to world time on the timeline (see `rebase`)
+        self._last_ns: int | None = None  # timeline time of the newest sample queued
         self._open_trial: int | str | None = None  # the trial started and not yet ended
         self._trials = 0  # the highest trial number marked
         self._closed = False
@@ -260,6 +262,23 @@ class Telemetry:
         with self._lock:
             self._send_due(force=True)
 
+    def rebase(self, t: float) -> None:
+        """The next samples restart at world time t (s): a new world in the same
+        session. If that would go back in time, the timeline continues one step
+        after the newest sample instead (everything after is shifted alike)."""
+        with self._lock:
+            self._send_due(force=True)  # what is queued keeps the old offset
+            if self._last_ns is None:
+                return
+            step_ns = int(sim_time_ns(float((self._settings or {}).get("T", 1e-3))))
+            t_ns = int(sim_time_ns(t))
+            if t_ns + self._offset_ns <= self._last_ns:
+                self._offset_ns = self._last_ns + step_ns - t_ns
+
+    def _t_ns(self, t: float) -> int:
+        """World time t (s) -> timeline ns (with the rebase offset)."""
+        return int(sim_time_ns(t)) + self._offset_ns
+
     def _flush_loop(self, interval: float) -> None:
         while not self._stop_flusher.wait(interval):
             try:
@@ -276,6 +295,7 @@ class Telemetry:
     def _queue(self, a: np.ndarray) -> None:
         if len(a) == 0 or self._closed or not self.enabled:
             return
+        self._last_ns = self._t_ns(a[-1, _T])
         for s in self._streams:
             s.pending.append(a)
             s.n_pending += len(a)
@@ -291,7 +311,7 @@ class Telemetry:
 
     def _send(self, s: _Stream, a: np.ndarray) -> None:
         send = s.rec.send_columns
-        ns = sim_time_ns(a[:, _T])
+        ns = sim_time_ns(a[:, _T]) + self._offset_ns
         times = [_Times(ns)]
         for path, cols in _SIGNAL_COLS.items():
             send(path, times, [_scalars(a[:, cols])])
@@ -380,10 +400,9 @@ class Telemetry:
                 self._log("session", rr.AnyValues(**values), doc)
                 return
             if t is not None:
-                t_ns = int(sim_time_ns(t))
+                t_ns = self._t_ns(t)
             else:
-                last = self._streams[0].last
-                t_ns = int(sim_time_ns(last[_T])) if last is not None else 0
+                t_ns = self._last_ns if self._last_ns is not None else 0
             text = "settings: " + ", ".join(
                 f"{k} {_fmt(old.get(k))} -> {_fmt(v)}" for k, v in changed.items()
             )
@@ -448,7 +467,7 @@ class Telemetry:
     def _trial_event(self, t: float, event: str, trial: int | str, info: dict) -> None:
         if self._closed or not self.enabled:
             return
-        t_ns = int(sim_time_ns(t))
+        t_ns = self._t_ns(t)
         parts = ", ".join(f"{k}={_fmt(v)}" for k, v in info.items())
         text = f"trial {trial} {event}" + (f": {parts}" if parts else "")
         self._log(
@@ -566,6 +585,7 @@ class WorldFeed:
         self.telemetry = telemetry
         self.get_world = get_world
         self.scene = scene
+        self._world = None
         self._setting = None
         self._results = None  # (task, number of results seen)
         self._running = False
@@ -574,6 +594,10 @@ class WorldFeed:
         if not samples:
             return
         tel, world = self.telemetry, self.get_world()
+        if world is not self._world:
+            if self._world is not None:
+                tel.rebase(samples[0].t)  # a new world restarts its clock: keep time going
+            self._world = world
         if world.setting is not self._setting:
             self._setting = world.setting
             tel.log_settings(settings_of(world, self.scene), t=samples[0].t)

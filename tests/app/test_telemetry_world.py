@@ -162,3 +162,29 @@ def test_serve_hooks_record_each_tab_to_its_own_file(tmp_path: Path) -> None:
         assert len(samples) > 1000
         assert_recorded(read_back(path), samples)
     assert attach_to_server(server, SimpleNamespace(record=None, rerun="off")) is None
+
+
+def test_a_new_world_in_the_same_session_continues_the_timeline(tmp_path: Path) -> None:
+    path = tmp_path / "two_worlds.rrd"
+    first = make_world(experiment="III", setting="C2", seed=0, driver=ScriptedHand())
+    second = make_world(experiment="IV", setting="C3", seed=1, driver=ScriptedHand())
+    current = [first]
+    tel = recorder_for_world(first, path=path)
+    feed = WorldFeed(tel, lambda: current[0])
+    try:
+        a = first.run(800)
+        feed(a)
+        current[0] = second  # the tab switched scenes: the new world's clock starts at 0
+        b = second.run(800)
+        feed(b)
+    finally:
+        tel.close()
+    rows = read_back(path)
+    ns, p = series(rows["signals/p"])
+    step = sim_time_ns(first.T)
+    assert np.all(np.diff(ns) > 0)  # one timeline, never backwards
+    np.testing.assert_array_equal(ns[:800], sim_time_ns(samples_to_array(a)[:, 0]))
+    np.testing.assert_array_equal(ns[800:] - ns[800], sim_time_ns(samples_to_array(b)[:, 0]))
+    assert ns[800] == ns[799] + step
+    assert np.array_equal(p, samples_to_array(a + b)[:, 1:3])  # values untouched
+    assert [r["setting"] for r in rows["session/changes"]] == [["C3"]]
