@@ -29,7 +29,7 @@ gain a_g <= 1 (primary movements undershoot, Elliott, Helsen & Chua 2001):
 
     r(t) = r_0 + (r_1 - r_0) (10 u^3 - 15 u^4 + 6 u^5),  u = (t - t_0) / d
 
-    r_1 = r_0 + a_g (target - r_0) + n,   n ~ N(0, (c_e |r_1 - r_0| + s_0)^2 I)
+    r_1 = r_0 + a_g (target - r_0) + n,   n ~ N(0, (c_e a_g |target - r_0| + s_0)^2 I)
 
 (signal-dependent endpoint noise, Harris & Wolpert 1998; Meyer et al. 1988).
 Visual feedback: the participant sees the tool tau_v late (visuomotor
@@ -38,9 +38,15 @@ sub-movement's plan is over and the seen tool has come to rest (seen speed
 < V_SETTLE, or after tau_v + MAX_EXTRA_WAIT), if the seen error
 e = target - p(t - tau_v) exceeds the visual threshold theta (a fraction of
 the clearance between the dots, (target diameter - tool diameter) / 2) a
-corrective minimum-jerk sub-movement of duration d_c starts from the last
-plan end, r_1' = r_1 + g e + n (same noise law). This makes the corrective
-sub-movements near the target (Crossman & Goodeve 1983; Meyer et al. 1988).
+corrective minimum-jerk sub-movement of duration d_c moves the pointer from
+the last plan end to the seen dot plus a gain g <= 1 of the seen error,
+
+    r_1' = p(t - tau_v) + g e + n,   n ~ N(0, (c_e g |e| + s_0)^2 I)
+
+(a correction goes from where the hand is seen to the target, Crossman &
+Goodeve 1983; Meyer et al. 1988: re-aiming from the seen dot also lets go
+of any push the grip held against friction or the robot). These are the
+corrective sub-movements near the target.
 
 Tracking (Exp. II, IV). Pursuit with the path drawn (Krendel & McRuer
 1960): the participant aims at where the dot will be, predicting the
@@ -301,12 +307,15 @@ class VirtualParticipant:
         hand.set_target(rx + s * nx, ry + s * ny)
 
     # -- positioning ----------------------------------------------------------
-    def _submovement(self, t0: float, x0: float, y0: float, ex: float, ey: float, d: float):
-        """Plan a minimum-jerk sub-movement from (x0, y0) by (ex, ey) with endpoint noise."""
+    def _submovement(
+        self, t0: float, x0: float, y0: float, x1: float, y1: float, d: float, amp: float
+    ) -> None:
+        """Plan a minimum-jerk sub-movement from (x0, y0) to (x1, y1) of duration d,
+        with endpoint noise of sd c_e amp + s_0 (amp: the intended movement, m)."""
         p = self.params
-        sd = p.endpoint_noise * math.hypot(ex, ey) + p.noise_floor
+        sd = p.endpoint_noise * amp + p.noise_floor
         zx, zy = self.rng.standard_normal(2)
-        self._sub = (t0, x0, y0, x0 + ex + sd * zx, y0 + ey + sd * zy, d)
+        self._sub = (t0, x0, y0, x1 + sd * zx, y1 + sd * zy, d)
         self._plan_end = t0 + d
         self.submovements += 1
 
@@ -322,7 +331,8 @@ class VirtualParticipant:
             d1 = p.primary_duration
             if amp > 0.0 and geo.target_diameter > 0.0:
                 d1 *= max(math.log2(2.0 * amp / geo.target_diameter), 1.0) / ID_REF
-            self._submovement(tt, hx, hy, p.aim_gain * (gx - hx), p.aim_gain * (gy - hy), d1)
+            ax, ay = hx + p.aim_gain * (gx - hx), hy + p.aim_gain * (gy - hy)
+            self._submovement(tt, hx, hy, ax, ay, d1, p.aim_gain * amp)
         t0, x0, y0, x1, y1, d = self._sub
         u = (tt - t0) / d
         if u < 1.0:
@@ -344,7 +354,13 @@ class VirtualParticipant:
             if math.hypot(sx - qx, sy - qy) > V_SETTLE * self._nw * self._dt:
                 return x1, y1, 0.0  # the dot still moves: wait and see
         g = p.correction_gain
-        self._submovement(tt, x1, y1, g * ex, g * ey, p.correction_duration)
+        amp = g * math.hypot(ex, ey)
+        if ex * (x1 - x0) + ey * (y1 - y0) < 0.0:
+            # The dot went past the target: stop pushing, re-aim from the dot seen.
+            nx, ny = sx + g * ex, sy + g * ey
+        else:
+            nx, ny = x1 + g * ex, y1 + g * ey  # push on from the last plan
+        self._submovement(tt, x1, y1, nx, ny, p.correction_duration, amp)
         return x1, y1, 0.0
 
     # -- tracking -------------------------------------------------------------
