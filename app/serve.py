@@ -69,6 +69,9 @@ class TabApp:
         self.refresh_errors = 0
 
     def start(self) -> TabApp:
+        url = getattr(self, "rerun_url", None)  # set by the telemetry hook, if any
+        if url:
+            self.page.show_link("Live plots in rerun", url)
         self.session.start()
         self._thread.start()
         return self
@@ -224,14 +227,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def attach_telemetry(server: DemoServer, args: argparse.Namespace) -> Callable[[], None] | None:
-    """Hook for --record / --rerun (filled by the telemetry layer).
+    """--record / --rerun: one rerun Telemetry per tab (`app.telemetry.attach_to_server`).
 
-    Should add to `server.session_hooks` / `server.close_hooks` and return a
-    function that flushes and closes the recording, or None.
+    Adds to `server.session_hooks` / `server.close_hooks`; returns a function
+    that flushes and closes every recording, or None when neither flag is given.
     """
-    if getattr(args, "record", None) or getattr(args, "rerun", "off") != "off":
-        log.warning("--record / --rerun are not wired yet; serving without telemetry")
-    return None
+    if not getattr(args, "record", None) and getattr(args, "rerun", "off") in (None, "off"):
+        return None
+    from app.telemetry import attach_to_server  # rerun is imported only when asked for
+
+    return attach_to_server(server, args)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -77,9 +77,11 @@ EXPERIMENT_OF = {
 CAMERA_FOV = math.radians(30.0)  # vertical field of view, rad
 MIN_ASPECT = 0.8  # narrowest canvas (width / height) the initial view must fit
 GRAB_RADIUS = 0.012  # grab area around the tool dot, m (the 4 mm dot is too small for a mouse)
+FLOOR_GRAB_RADIUS = 0.03  # a press on empty space this close to the tool grabs it, m
 TARGET_GRAB_RADIUS = 0.025  # free play: the red ring outside the tool's grab area, m
-FORCE_SCALE = 0.04  # arrow length per newton, m/N
-ARROW_MAX = 0.12  # longest arrow drawn, m
+FORCE_SCALE = 0.03  # arrow length per newton, m/N (the robot's 1 N: 3 cm)
+ARROW_MAX = 0.08  # longest arrow drawn (the hand's force is capped there), m
+ARROW_MIN = 0.004  # shorter arrows are not drawn (their head would dwarf them), m
 TRAIL_SECONDS = 2.0  # fading trail length, s
 TRAIL_STILL = 2e-4  # a trail spanning less than this is not drawn, m
 PLOT_SECONDS = 4.0  # live plot window, s
@@ -87,6 +89,7 @@ PLOT_PERIOD = 0.1  # wall time between plot updates, s
 STATUS_PERIOD = 0.25  # wall time between status-line updates, s
 BLUE, RED, ORANGE, GREEN = (30, 90, 255), (230, 30, 30), (255, 140, 0), (20, 160, 60)
 GREY, PURPLE, DARK = (120, 120, 120), (150, 60, 200), (60, 60, 60)
+TRAIL_OLD = (215, 225, 255)  # the colour the trail fades to
 
 
 # ----------------------------------------------------------------- the view
@@ -293,6 +296,11 @@ class Page:
         except Exception:  # the tab may have gone away meanwhile
             log.debug("could not show error %r", message)
 
+    def show_link(self, text: str, url: str) -> None:
+        """A link at the top of the panel (e.g. to this tab's rerun viewer)."""
+        self.gui_link.content = f"[{text}]({url})"
+        self.gui_link.visible = True
+
     def _clear_message(self) -> None:
         self.gui_message.visible = False
 
@@ -327,7 +335,7 @@ class Page:
             "/ws/trail",
             np.zeros((1, 2, 3), np.float32),
             BLUE,
-            thickness=2.0,
+            thickness=3.0,
             thickness_units="screen",
         )
         self.n_pd = sc.add_cylinder(
@@ -394,6 +402,22 @@ class Page:
             receive_shadow=False,
             visible=False,
         )
+        # Under everything: a transparent floor that takes left-drags on empty
+        # space, so they do not orbit the camera off the top-down view (wheel
+        # zooms, right-drag pans, "Reset View" returns). A press near the tool
+        # grabs it, as on the tool.
+        self.n_floor = sc.add_cylinder(
+            "/ws/floor",
+            radius=2.0,
+            height=0.0001,
+            color=(255, 255, 255),
+            opacity=0.0,
+            position=(0, 0, -0.003),
+            cast_shadow=False,
+            receive_shadow=False,
+        )
+        self._floor_grab = False
+        self.n_floor.on_drag(self._on_drag_floor)
         self.n_grab.on_drag(self._on_drag)
         self.n_pd_grab.on_drag(self._on_drag_target)
 
@@ -414,6 +438,18 @@ class Page:
         else:  # "end", also on blur / cancel / pointer outside the canvas
             self.session.submit(lambda w: w.hand.release())
 
+    async def _on_drag_floor(self, event) -> None:
+        """A drag on empty space: grab the tool if it starts near it, else nothing."""
+        if event.phase == "start":
+            snap = self.session.snapshot()
+            x, y, _ = event.end_position
+            p = snap.sample.p if snap.sample is not None else (math.inf, math.inf)
+            self._floor_grab = _finite(x, y) and math.dist(p, (x, y)) <= FLOOR_GRAB_RADIUS
+        if self._floor_grab:
+            await self._on_drag(event)
+        if event.phase == "end":
+            self._floor_grab = False
+
     async def _on_drag_target(self, event) -> None:
         """Free play: drag the red ring to move the desired position."""
         x, y, _ = event.end_position
@@ -428,7 +464,9 @@ class Page:
         self._do(lambda w: w.task.set_target(tx, ty), "target: ")
 
     def _draw_geometry(self, v: WorldView, first: bool) -> None:
-        """Static parts: circles, curve, camera. On every new world."""
+        """Static parts: circles, curve, camera, task and device choice. On every new world."""
+        self.gui_task.value = {k: n for n, k in TASKS.items()}[v.task]
+        self.gui_device.value = {k: n for n, k in DEVICES.items()}[v.device]
         z = 0.0
         self.n_centre.points = _ring(v.centre, max(v.target_diameter / 2, 0.002), z)
         self.n_centre.visible = v.task == "positioning"
@@ -480,6 +518,7 @@ class Page:
         gui.configure_theme(control_width="medium", show_logo=False)
         gui.main_panel.dock_right()  # beside the workspace, not over it
         self.gui_message = gui.add_markdown("", visible=False)
+        self.gui_link = gui.add_markdown("", visible=False)
         self.gui_status = gui.add_markdown("starting...")
 
         with gui.add_folder("Trial"):
@@ -520,6 +559,7 @@ class Page:
                     viser.uplot.Series(label="F (N)", stroke="red", dash=[4, 4]),
                 ),
                 title="robot force |f| and its limit F",
+                scales={"x": {"time": False}},
                 aspect=2.0,
             )
             self.gui_plot_e = gui.add_uplot(
@@ -530,6 +570,7 @@ class Page:
                     viser.uplot.Series(label="F/K (mm)", stroke="red", dash=[4, 4]),
                 ),
                 title="proxy displacement |e| and F/K",
+                scales={"x": {"time": False}},
                 aspect=2.0,
             )
 
@@ -707,11 +748,11 @@ class Page:
         )
         self.n_coupling.visible = self.n_proxy.visible
         fmag, hmag = math.hypot(s.fx, s.fy), math.hypot(s.hx, s.hy)
-        self.n_f.visible = show and fmag > 1e-3
+        self.n_f.visible = show and fmag * FORCE_SCALE > ARROW_MIN
         if self.n_f.visible:
             self.n_f.points = _arrow(s.p, s.f, 0.003)
             self.n_f.colors = np.array([RED if s.saturated else ORANGE], np.uint8)
-        self.n_h.visible = show and hmag > 1e-3
+        self.n_h.visible = show and hmag * FORCE_SCALE > ARROW_MIN
         if self.n_h.visible:
             self.n_h.points = _arrow(s.p, s.h, 0.0032)
         self.n_sat.visible = bool(s.saturated) and show
@@ -742,7 +783,7 @@ class Page:
         pts = _polyline(keep[:, (ix, iy)], 0.0008).astype(np.float32)
         age = (keep[-1, 0] - keep[:, 0]) / TRAIL_SECONDS  # 0 newest .. 1 oldest
         a = np.clip(np.stack((age[:-1], age[1:]), axis=1), 0, 1)[..., None]
-        colors = (np.array(BLUE) * (1 - a) + 255 * a).astype(np.uint8)
+        colors = (np.array(BLUE) * (1 - a) + np.array(TRAIL_OLD) * a).astype(np.uint8)
         self.n_trail.points = pts
         self.n_trail.colors = colors
 

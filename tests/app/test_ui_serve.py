@@ -115,3 +115,28 @@ def test_results_table_summary_and_csv():
 def test_beep_is_a_short_wav():
     with wave.open(io.BytesIO(beep_wav(880.0, 0.1)), "rb") as w:
         assert w.getnchannels() == 1 and w.getframerate() == 8000 and w.getnframes() == 800
+
+
+def test_serve_with_record_writes_an_rrd_per_tab(tmp_path):
+    """--record: the telemetry hook gets each tab's session (no browser: a fake tab)."""
+    from app.serve import attach_telemetry
+    from app.session import Session
+
+    server = DemoServer(port=_free_port(), verbose=False)
+    try:
+        args = SimpleNamespace(record=str(tmp_path / "s.rrd"), rerun="off")
+        close = attach_telemetry(server, args)
+        assert close is not None and server.session_hooks and server.close_hooks
+        session = Session(build_world("B", "positioning"))
+        tab = SimpleNamespace(session=session, client=SimpleNamespace(client_id=1))
+        for hook in server.session_hooks:
+            hook(tab)
+        session.advance(0.0)
+        session.advance(0.05)
+        for hook in server.close_hooks:
+            hook(tab)
+        close()
+        assert (tmp_path / "s.rrd").stat().st_size > 0
+    finally:
+        server.stop()
+    assert attach_telemetry(server, SimpleNamespace(record=None, rerun="off")) is None
