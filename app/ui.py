@@ -49,6 +49,11 @@ RANGES: dict[str, tuple[str, float, float, float]] = {
     "F_tau": ("N m", 0.0, 100.0, 0.01),
     "T": ("s", 1e-4, 1e-2, 1e-6),
 }
+# Log-scale sliders next to the number inputs: (log10 low, log10 high, step).
+LOG_SLIDERS: dict[str, tuple[float, float, float]] = {
+    "K": (-1.0, 6.0, 0.05),
+    "H": (-3.0, 0.5, 0.05),
+}
 HAND_RANGES: dict[str, tuple[str, str, float, float, float]] = {
     "stiffness": ("grip stiffness", "N/m", 0.0, 1e5, 1.0),
     "damping": ("grip damping", "N s/m", 0.0, 1e4, 0.1),
@@ -545,6 +550,13 @@ class Page:
                     hint=f"{name} in [{lo:g}, {hi:g}] {unit}",
                 )
                 h.on_update(lambda e, n=name: self._on_param(e, n))
+            self.gui_log: dict[str, viser.GuiSliderHandle] = {}
+            for name, (lo, hi, step) in LOG_SLIDERS.items():
+                unit = RANGES[name][0]
+                self.gui_log[name] = h = gui.add_slider(
+                    f"log10 {name}", lo, hi, step, lo, hint=f"{name} on a log scale ({unit})"
+                )
+                h.on_update(lambda e, n=name: self._on_log_param(e, n))
             self.gui_setting = gui.add_markdown("")
         self.gui_presets.on_click(lambda e: self._on_preset(e.target.value))
         self.gui_controller.on_update(self._on_controller)
@@ -635,10 +647,18 @@ class Page:
         self._do(lambda w: w.set_setting(w.setting.with_(controller=c)), "controller: ")
         self._clear_message()
 
+    def _on_log_param(self, event, name: str) -> None:
+        if event.client is None:
+            return
+        value = float(f"{10.0 ** self.gui_log[name].value:.3g}")
+        self._set_param(name, value)
+
     def _on_param(self, event, name: str) -> None:
         if event.client is None:
             return  # our own sync from the session
-        value = self.gui_params[name].value
+        self._set_param(name, self.gui_params[name].value)
+
+    def _set_param(self, name: str, value: float) -> None:
         unit, lo, hi, _ = RANGES[name]
         if not (_finite(value) and lo <= value <= hi):
             self.show_error(f"{name} must be in [{lo:g}, {hi:g}] {unit}, got {value!r}")
@@ -699,6 +719,10 @@ class Page:
             self._synced_setting = s
             for name, h in self.gui_params.items():
                 h.value = float(getattr(s, name))
+            for name, h in self.gui_log.items():
+                v = float(getattr(s, name))
+                lo, hi, _ = LOG_SLIDERS[name]
+                h.value = min(max(math.log10(v), lo), hi) if v > 0 else lo
             label = {c: k for k, c in CONTROLLERS.items()}[s.controller]
             self.gui_controller.value = label
             FK = s.F / s.K if s.K > 0 else math.inf

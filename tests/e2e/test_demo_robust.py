@@ -78,3 +78,21 @@ def test_free_play_target_can_be_dragged(browser, demo):
     drag(page, start, goal, hold=0.2)
     wait_for(lambda: view(tab).targets[0][0] > 0.02, 5, "the target moved")
     assert math.isclose(view(tab).targets[0][1], 0.0, abs_tol=0.005)
+
+
+def test_switch_to_the_five_bar_and_back(browser, demo):
+    page, tab = open_tab(browser, demo)
+    page.locator(f'[id="{tab.page.gui_device._impl.uuid}"]').click()
+    page.get_by_role("option", name="A: five-bar linkage").click()
+    wait_for(lambda: view(tab).device == "A", 15, "device A")
+    v = view(tab)
+    assert v.experiment == "I" and v.setting.controller == "tl_psmc" and v.segments
+    page.get_by_text("F_tau (N m)", exact=False).first.wait_for(timeout=10_000)
+    t0 = tab.session.stats.sim_time
+    time.sleep(0.5)
+    st = tab.session.stats
+    assert st.sim_time > t0 + 0.3 and st.error is None
+    page.locator(f'[id="{tab.page.gui_device._impl.uuid}"]').click()
+    page.get_by_role("option", name="B: lightweight stylus").click()
+    wait_for(lambda: view(tab).device == "B", 15, "device B")
+    assert view(tab).setting.controller == "psmc"
