@@ -108,7 +108,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p = subparsers.add_parser(
         "review",
         help="open a recorded session (.rrd) in rerun's viewer with the teaching layout",
-        description=__doc__.splitlines()[0],
+        description="Open a recorded session (.rrd) in rerun's viewer with the teaching layout.",
     )
     p.add_argument("path", metavar="PATH.rrd", help="a recording written by serve --record")
     mode = p.add_mutually_exclusive_group()

@@ -126,6 +126,8 @@ class Telemetry:
     `flush_interval_s` a flusher thread sends what is due that often and the
     callers only buffer. `flush()` and `close()` send everything.
     plots=False logs the schema only (no |f|, |e|, limits, workspace).
+    write_footer=False drops the file's manifest (rerun keeps ~2 KB per chunk in
+    memory for it, ~2 MB per minute here) for very long recordings.
     `log_settings`, `trial_*` may be called from any thread.
     """
 
@@ -143,6 +145,7 @@ class Telemetry:
         file_flush_rows: int = FILE_FLUSH_ROWS,
         flush_interval_s: float | None = None,
         plots: bool = True,
+        write_footer: bool = True,
         has_tau: bool | None = None,
         blueprint: bool = True,
         application_id: str = APPLICATION_ID,
@@ -187,7 +190,7 @@ class Telemetry:
             self.grpc_uri = f"rerun+http://{_url_host(host)}:{port}/proxy"
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            sink = rr.FileSink(str(self.path))
+            sink = rr.FileSink(str(self.path), write_footer=write_footer)
             rec = _recording(application_id, recording_id, sink)
             self._streams.append(_Stream(rec, file_flush_rows))
         # Without a sink a RecordingStream buffers everything in memory: stay silent instead.

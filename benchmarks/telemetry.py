@@ -33,7 +33,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.telemetry import Telemetry, rerun_executable  # noqa: E402
+from app.telemetry import DEFAULT_SERVER_MEMORY_LIMIT, Telemetry, rerun_executable  # noqa: E402
 from scenes.sample import FIELDS, Sample, samples_to_array  # noqa: E402
 
 RATE = 1600  # samples per second (device B, T = 1/1600 s)
@@ -211,7 +211,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--minutes", type=int, default=30, help="simulated minutes for RSS")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--limit", default="256MiB", help="gRPC server memory limit")
+    parser.add_argument(
+        "--limit", default=DEFAULT_SERVER_MEMORY_LIMIT, help="gRPC server memory limit"
+    )
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--memory-case", choices=tuple(MEMORY_CASES), help=argparse.SUPPRESS)
     parser.add_argument("--skip-memory", action="store_true")
