@@ -98,13 +98,17 @@ def sim_time_ns(t: np.ndarray | float) -> np.ndarray:
 class _Stream:
     """One RecordingStream with its own batch size and decimation state."""
 
-    def __init__(self, rec: rr.RecordingStream, batch_rows: int) -> None:
+    def __init__(self, rec: rr.RecordingStream, batch_rows: int, every: int = 1) -> None:
         self.rec = rec
         self.batch_rows = batch_rows
+        self.every = every  # keep every n-th sample (1: all of them)
+        self.phase = 0  # samples queued, mod every
+        self.derived_every = max(1, DERIVED_EVERY // every)
+        self.workspace_every = max(1, WORKSPACE_EVERY // every)
         self.pending: list[np.ndarray] = []
         self.n_pending = 0
-        self.derived_phase = 0  # samples sent, mod DERIVED_EVERY
-        self.workspace_phase = 0  # samples sent, mod WORKSPACE_EVERY
+        self.derived_phase = 0  # samples sent, mod derived_every
+        self.workspace_phase = 0  # samples sent, mod workspace_every
         self.last: np.ndarray | None = None  # newest sample sent (joins workspace pieces)
         self.limits_sent = False
 
@@ -126,6 +130,8 @@ class Telemetry:
     `flush_interval_s` a flusher thread sends what is due that often and the
     callers only buffer. `flush()` and `close()` send everything.
     plots=False logs the schema only (no |f|, |e|, limits, workspace).
+    file_every=n keeps every n-th sample in the file only (n = 2 halves it; the
+    default 1 keeps every sample, exactly as the world made it).
     write_footer=False drops the file's manifest (rerun keeps ~2 KB per chunk in
     memory for it, ~2 MB per minute here) for very long recordings.
     `log_settings`, `trial_*` may be called from any thread.
@@ -143,6 +149,7 @@ class Telemetry:
         server_memory_limit: str = DEFAULT_SERVER_MEMORY_LIMIT,
         flush_rows: int = DEFAULT_FLUSH_ROWS,
         file_flush_rows: int = FILE_FLUSH_ROWS,
+        file_every: int = 1,
         flush_interval_s: float | None = None,
         plots: bool = True,
         write_footer: bool = True,
@@ -153,9 +160,13 @@ class Telemetry:
     ) -> None:
         if live not in LIVE_MODES:
             raise ValueError(f"live must be one of {LIVE_MODES}, got {live!r}")
-        for name, rows in (("flush_rows", flush_rows), ("file_flush_rows", file_flush_rows)):
-            if rows < 1:
-                raise ValueError(f"{name} must be >= 1, got {rows!r}")
+        for name, n in (
+            ("flush_rows", flush_rows),
+            ("file_flush_rows", file_flush_rows),
+            ("file_every", file_every),
+        ):
+            if not (isinstance(n, int) and n >= 1):
+                raise ValueError(f"{name} must be an integer >= 1, got {n!r}")
         if flush_interval_s is not None and not (0 < flush_interval_s < math.inf):
             raise ValueError(f"flush_interval_s must be > 0 s or None, got {flush_interval_s!r}")
         self.path = Path(record) if record is not None else None
@@ -192,7 +203,7 @@ class Telemetry:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             sink = rr.FileSink(str(self.path), write_footer=write_footer)
             rec = _recording(application_id, recording_id, sink)
-            self._streams.append(_Stream(rec, file_flush_rows))
+            self._streams.append(_Stream(rec, file_flush_rows, file_every))
         # Without a sink a RecordingStream buffers everything in memory: stay silent instead.
         self.enabled = bool(self._streams)
         # With a flusher thread, append/extend only buffer (up to a cap that bounds memory).
@@ -300,8 +311,14 @@ class Telemetry:
             return
         self._last_ns = self._t_ns(a[-1, _T])
         for s in self._streams:
-            s.pending.append(a)
-            s.n_pending += len(a)
+            b = a
+            if s.every > 1:
+                b = a[(-s.phase) % s.every :: s.every]
+                s.phase = (s.phase + len(a)) % s.every
+                if len(b) == 0:
+                    continue
+            s.pending.append(b)
+            s.n_pending += len(b)
 
     def _send_due(self, *, force: bool) -> None:
         """Send each stream's pending samples if its batch is full (or force)."""
@@ -330,14 +347,15 @@ class Telemetry:
 
     def _send_plots(self, s: _Stream, a: np.ndarray, ns: np.ndarray) -> None:
         """What only the teaching layout needs: |f|, |e|, the limits, the workspace."""
-        start = (-s.derived_phase) % DERIVED_EVERY  # every DERIVED_EVERY-th of the session
-        s.derived_phase = (s.derived_phase + len(a)) % DERIVED_EVERY
+        every = s.derived_every  # every n-th sample of the session, across batches
+        start = (-s.derived_phase) % every
+        s.derived_phase = (s.derived_phase + len(a)) % every
         if start < len(a):
-            sub = a[start::DERIVED_EVERY]
+            sub = a[start::every]
             norms = np.column_stack(
                 (np.hypot(sub[:, _FX], sub[:, _FY]), np.hypot(sub[:, _EX], sub[:, _EY]))
             )
-            s.rec.send_columns(DERIVED, [_Times(ns[start::DERIVED_EVERY])], [_scalars(norms)])
+            s.rec.send_columns(DERIVED, [_Times(ns[start::every])], [_scalars(norms)])
         self._send_limits(s, ns[-1:] if s.limits_sent else ns[[0, -1]])
         self._send_workspace(s, a, ns[-1:])
 
@@ -349,9 +367,10 @@ class Telemetry:
     def _send_workspace(self, s: _Stream, a: np.ndarray, t_ns: np.ndarray) -> None:
         """One decimated piece of each path for this batch (joined to the previous
         piece), and the newest tool, proxy and desired points."""
-        start = (-s.workspace_phase) % WORKSPACE_EVERY
-        s.workspace_phase = (s.workspace_phase + len(a)) % WORKSPACE_EVERY
-        keep = list(range(start, len(a), WORKSPACE_EVERY))
+        every = s.workspace_every
+        start = (-s.workspace_phase) % every
+        s.workspace_phase = (s.workspace_phase + len(a)) % every
+        keep = list(range(start, len(a), every))
         if not keep or keep[-1] != len(a) - 1:
             keep.append(len(a) - 1)  # the piece ends at the newest sample
         rows = a[keep]

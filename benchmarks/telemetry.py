@@ -132,6 +132,8 @@ def size(a: np.ndarray, folder: Path, experiment: str) -> dict[str, float]:
         "batches of 1600": {},
         "batches of 200 (as live)": {"file_flush_rows": 200},
         "batches of 1600, schema only": {"plots": False},
+        "batches of 1600, every 2nd sample (800 Hz)": {"file_every": 2},
+        "batches of 1600, every 4th sample (400 Hz)": {"file_every": 4},
     }.items():
         path = folder / f"{experiment}_{len(out)}.rrd"
         with Telemetry(record=path, settings=SETTINGS, **kw) as tel:

@@ -292,3 +292,17 @@ def test_invalid_arguments_are_rejected() -> None:
     tel = Telemetry()
     with pytest.raises(ValueError, match="shape"):
         tel.extend_array(np.zeros((3, 4)))
+
+
+def test_file_every_keeps_every_nth_sample_exactly(tmp_path: Path) -> None:
+    path = tmp_path / "thin.rrd"
+    samples = synthetic(1001)
+    with Telemetry(record=path, settings=SETTINGS, file_every=4, file_flush_rows=100) as tel:
+        for i in range(0, len(samples), 7):  # odd batch sizes: the phase carries over
+            tel.extend(samples[i : i + 7])
+    a = samples_to_array(samples)[::4]
+    ns, p = series(read_back(path)["signals/p"])
+    np.testing.assert_array_equal(ns, sim_time_ns(a[:, 0]))
+    assert np.array_equal(p, a[:, 1:3])
+    with pytest.raises(ValueError, match="file_every"):
+        Telemetry(file_every=0)
