@@ -22,6 +22,7 @@ import signal
 import sys
 import threading
 import time
+import traceback
 import warnings
 from collections.abc import Callable
 from typing import TYPE_CHECKING
@@ -67,6 +68,7 @@ class TabApp:
             target=self._refresh_loop, name=f"refresh-{client.client_id}", daemon=True
         )
         self.refresh_errors = 0
+        self.on_error: Callable[[str], None] | None = None  # called with each traceback
 
     def start(self) -> TabApp:
         url = getattr(self, "rerun_url", None)  # set by the telemetry hook, if any
@@ -91,6 +93,8 @@ class TabApp:
                 self.page.refresh(self.session.snapshot(), time.perf_counter())
             except Exception:  # one tab's page error never stops the others
                 self.refresh_errors += 1
+                if self.on_error is not None:
+                    self.on_error(traceback.format_exc())
                 if self.refresh_errors <= 3:
                     log.exception("tab %s: refresh failed", self.client.client_id)
             next_t += period
@@ -136,6 +140,7 @@ class DemoServer:
         # connection; viser warns, nothing is wrong.
         warnings.filterwarnings("ignore", message="Queued a .* on a closed connection")
         self.tabs: dict[int, TabApp] = {}
+        self.errors: list[str] = []  # page refresh tracebacks of all tabs (for tests)
         self.session_hooks: list[Callable[[TabApp], None]] = []
         self.close_hooks: list[Callable[[TabApp], None]] = []
         self._lock = threading.Lock()
@@ -162,6 +167,7 @@ class DemoServer:
     def _connect(self, client: viser.ClientHandle) -> None:
         try:
             tab = TabApp(client, self.device, self.task, self.setting)
+            tab.on_error = self.errors.append
             with self._lock:
                 self.tabs[client.client_id] = tab
             for hook in self.session_hooks:

@@ -23,9 +23,11 @@ from __future__ import annotations
 
 import base64
 import io
+import itertools
 import logging
 import math
 import wave
+import weakref
 from collections.abc import Callable
 from concurrent.futures import Future
 from dataclasses import dataclass
@@ -104,7 +106,7 @@ TRAIL_OLD = (215, 225, 255)  # the colour the trail fades to
 class WorldView:
     """What the page needs from a world, copied under the session lock."""
 
-    key: int  # changes when the world is replaced
+    key: int  # the world's serial number: changes when the world is replaced
     experiment: str
     device: str
     task: str  # "positioning", "tracking", "free"
@@ -132,16 +134,15 @@ def view_of(world) -> WorldView:
     geo = getattr(task, "geometry", None)
     if kind == "tracking":
         target_d = geo.dot_diameter
-        key = ("curve", id(task))
-        curve = _CURVES.get(key)
+        curve = _CURVES.get(task)
         if curve is None:
-            curve = _CURVES[key] = task.curve(400)
+            curve = _CURVES[task] = task.curve(400)
     else:
         target_d = getattr(geo, "target_diameter", 0.005)
         curve = None
     t_beep = getattr(task, "t_beep", math.inf)
     return WorldView(
-        key=id(world),
+        key=getattr(world, "serial", id(world)),
         experiment=getattr(world, "experiment", "III"),
         device=world.device.name,
         task=kind,
@@ -163,7 +164,7 @@ def view_of(world) -> WorldView:
     )
 
 
-_CURVES: dict = {}  # the Lissajous of a task, computed once per task
+_CURVES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # task -> its Lissajous
 
 
 def build_world(device: str, task: str, setting: str | object = "C2", seed: int = 0):
@@ -173,7 +174,11 @@ def build_world(device: str, task: str, setting: str | object = "C2", seed: int 
     exp = EXPERIMENT_OF[(device, task)]
     world = make_world(exp, setting, task, seed)
     world.experiment = exp
+    world.serial = next(_SERIAL)  # unlike id(), never reused: the page redraws on a change
     return world
+
+
+_SERIAL = itertools.count(1)
 
 
 def five_bar_available() -> bool:
@@ -623,12 +628,13 @@ class Page:
             return
         name = self._synced_setting.name if self._synced_setting is not None else "C2"
         name = name if name in PRESETS else "C2"
+        try:  # built here, handed over whole: only the session thread touches it after
+            world = build_world(device, task, name)
+        except Exception as exc:
+            self.show_error(f"change task/device: {exc}")
+            return
         session = self.session
-
-        def swap(_world) -> None:
-            session.replace_world(build_world(device, task, name))
-
-        self._do(swap, "change task/device: ")
+        self._do(lambda _old: session.replace_world(world), "change task/device: ")
         self._clear_message()
 
     def _on_preset(self, name: str) -> None:
@@ -720,9 +726,9 @@ class Page:
             for name, h in self.gui_params.items():
                 h.value = float(getattr(s, name))
             for name, h in self.gui_log.items():
-                v = float(getattr(s, name))
+                x = float(getattr(s, name))
                 lo, hi, _ = LOG_SLIDERS[name]
-                h.value = min(max(math.log10(v), lo), hi) if v > 0 else lo
+                h.value = min(max(math.log10(x), lo), hi) if x > 0 else lo
             label = {c: k for k, c in CONTROLLERS.items()}[s.controller]
             self.gui_controller.value = label
             FK = s.F / s.K if s.K > 0 else math.inf

@@ -164,6 +164,7 @@ def demo():
         yield server
     finally:
         server.stop()
+    assert not server.errors, "a page refresh failed:\n" + server.errors[0]
 
 
 def open_tab(browser, demo):
