@@ -35,6 +35,7 @@ def main() -> int:
             f"  server process CPU {100 * (c1 - c0) / (w1 - w0):.1f} % of one core "
             f"(T = {tab.session.call(lambda w: w.T) * 1e3:.4g} ms, rtf {st.rtf:.3f})"
         )
+    print(f"  load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     return 0
 
 

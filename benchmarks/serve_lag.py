@@ -60,6 +60,7 @@ def main() -> int:
             f"  real-time factor {(st.sim_time - t0) / (w1 - w0):.4f}, "
             f"stalls {st.stalls - stalls0}, page refresh errors {tab.refresh_errors}"
         )
+    print(f"  load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     return 0
 
 

@@ -107,6 +107,7 @@ def main() -> int:
         else:
             break
     print(f"  largest count in real time: {best}; with every lag p99 <= 20 ms: {best_lag}")
+    print(f"  load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     return 0
 
 
