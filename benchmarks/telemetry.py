@@ -12,9 +12,13 @@
 2. Size: the .rrd of that minute, with the teaching extras (|f|, |e|, limits,
    workspace) and without, then what compresses it further.
 3. Memory: a live gRPC server sink (and a file sink) fed --minutes simulated
-   minutes as fast as the CPU allows; RSS after each minute. Nothing in the
-   pipeline depends on wall time (the server keeps what it was sent, up to its
-   memory limit), so N simulated minutes stand for N real minutes of a session.
+   minutes as fast as the CPU allows, each case in a fresh interpreter; RSS
+   growth after each minute. Nothing in the pipeline depends on wall time (the
+   server keeps what it was sent, up to its memory limit; the file sink keeps a
+   small manifest entry per chunk), so N simulated minutes stand for N real
+   minutes of a session at 1600 Hz. Extrapolate past --minutes with the slope
+   of the second half (printed): the gRPC server's share is flat once its limit
+   is reached, the file footer grows linearly with the number of chunks.
 """
 
 from __future__ import annotations
@@ -240,7 +244,7 @@ def main() -> int:
         print(json.dumps(results, indent=1))
     else:
         for k, v in results.items():
-            print(f"{k:58s} {v:10.2f}")
+            print(f"{k:76s} {v:8.2f}")
     return 0
 
 
