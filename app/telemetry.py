@@ -32,6 +32,7 @@ in-process `rr.serve_web_viewer` of rerun 0.41 always binds 0.0.0.0.
 from __future__ import annotations
 
 import atexit
+import functools
 import json
 import logging
 import math
@@ -756,7 +757,9 @@ class _Column:
         return self.array
 
 
+@functools.lru_cache(maxsize=256)
 def _offsets(n: int, width: int) -> pa.Array:
+    """List offsets of n rows of `width` values (arrow arrays are immutable: cached)."""
     return pa.array(np.arange(0, n * width + 1, width, dtype=np.int32))
 
 
