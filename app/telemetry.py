@@ -43,7 +43,7 @@ import subprocess
 import threading
 import urllib.parse
 import uuid
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Literal
 
@@ -655,6 +655,26 @@ def recording_path(folder: str | os.PathLike[str], label: str = "session") -> Pa
         n += 1
         path = folder / f"{stem}-{n}.rrd"
     return path
+
+
+def record_session(
+    session: object, path: str | os.PathLike[str], *, scene: str = "", **kw: object
+) -> Callable[[], Path]:
+    """Start recording a (running) `app.session.Session` to path now, e.g. from a
+    Record toggle; returns `stop()`, which detaches, closes the file and returns
+    its path. Keyword arguments go to `Telemetry` (live=..., plots=...)."""
+    settings, device = session.call(lambda w: (settings_of(w, scene), w.device.name))
+    kw.setdefault("flush_interval_s", 0.15)
+    tel = Telemetry(record=path, settings=settings, has_tau=device == "A", **kw)
+    feed = WorldFeed(tel, lambda: session.world, scene=scene)
+    session.add_listener(feed)
+
+    def stop() -> Path:
+        session.remove_listener(feed)
+        tel.close()
+        return Path(path)
+
+    return stop
 
 
 def attach_to_server(server: object, args: object, *, flush_interval_s: float = 0.15):

@@ -188,3 +188,28 @@ def test_a_new_world_in_the_same_session_continues_the_timeline(tmp_path: Path) 
     assert ns[800] == ns[799] + step
     assert np.array_equal(p, samples_to_array(a + b)[:, 1:3])  # values untouched
     assert [r["setting"] for r in rows["session/changes"]] == [["C3"]]
+
+
+def test_record_session_starts_and_stops_mid_session(tmp_path: Path) -> None:
+    """A Record toggle: recording starts and stops while the session runs on."""
+    from app.session import Session
+    from app.telemetry import record_session, recording_path
+
+    world = make_world(experiment="III", setting="C2", seed=0, driver=ScriptedHand())
+    session = Session(world, clock=lambda: 0.0)
+    for k in range(1, 101):
+        session.advance(now=k * 0.005)  # half a second before the toggle
+    path = recording_path(tmp_path / "recordings", "tab1")
+    assert path.parent == tmp_path / "recordings" and path.suffix == ".rrd"
+    stop = record_session(session, path, scene="positioning")
+    recorded = []
+    for k in range(101, 301):
+        recorded += session.advance(now=k * 0.005)
+    assert stop() == path
+    after = session.advance(now=301 * 0.005)  # not recorded any more
+    assert after
+    rows = read_back(path)
+    assert_recorded(rows, recorded)
+    assert rows["session"][0]["setting"] == ["C2"]
+    assert "session/changes" not in rows
+    assert recording_path(tmp_path / "recordings", "tab1") != path  # never overwrites
