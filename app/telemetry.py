@@ -677,7 +677,9 @@ def record_session(
     return stop
 
 
-def attach_to_server(server: object, args: object, *, flush_interval_s: float = 0.15):
+def attach_to_server(
+    server: object, args: object, *, flush_interval_s: float = 0.15
+) -> Callable[[], None] | None:
     """`serve --record PATH.rrd --rerun web|spawn|off`: one Telemetry per browser tab.
 
     Adds a session hook (a `WorldFeed` listener on the tab's session) and a close
@@ -967,7 +969,11 @@ class ViewerProcess:
 
 
 def start_web_viewer(
-    *, host: str = "127.0.0.1", web_port: int = 0, extra: list[str] | None = None, quiet=True
+    *,
+    host: str = "127.0.0.1",
+    web_port: int = 0,
+    extra: list[str] | None = None,
+    quiet: bool = True,
 ) -> ViewerProcess:
     """rerun's web viewer (from the wheel) over HTTP on host:web_port."""
     port = web_port or free_port(host)
