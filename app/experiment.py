@@ -201,7 +201,7 @@ def run_participant(
     grip: float = 1.0,
 ) -> dict:
     """Every trial of one participant. Returns plain data (picklable):
-    rows (dicts with CSV_FIELDS), params, timeouts, sim_time (s), wall (s), and,
+    rows (dicts with CSV_FIELDS), params, timeouts, sim_time (s), wall and cpu (s), and,
     if `record`, the measured trials as (setting, t_start, t_end, metrics, array).
 
     `settings` maps setting names to `Setting`s (default: the experiment's table);
@@ -212,7 +212,7 @@ def run_participant(
     from scenes.sample import samples_to_array
     from scenes.scripted import run_trial
 
-    t_wall = time.perf_counter()
+    t_wall, t_cpu = time.perf_counter(), time.process_time()
     exp = get_experiment(name)
     table = settings or exp.settings
     plan = list(plan) if plan is not None else trial_plan(name, seed, index, practice)
@@ -251,6 +251,7 @@ def run_participant(
         "timeouts": timeouts,
         "sim_time": steps * world.T,
         "wall": time.perf_counter() - t_wall,
+        "cpu": time.process_time() - t_cpu,
         "recorded": recorded,
     }
 
@@ -304,6 +305,7 @@ def run_experiment(
             "sim_time_s": sim,
             "wall_s": wall,
             "sim_s_per_wall_s": sim / wall if wall > 0 else None,
+            "cpu_s": sum(res["cpu"] for res in results),  # CPU time of the simulations
             "executor": "dask" if scheduler is not None else f"processes:{workers or 'auto'}",
             "params": [res["params"] for res in results],
         },

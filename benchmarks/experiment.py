@@ -5,15 +5,19 @@
 Runs each experiment as `haptic-guide experiment` does (practice + measured
 trials, the paper's cohort: 8, 8, 14, 19 participants), without writing
 files, and prints per experiment: wall time (s), simulated time (s),
-simulated seconds per wall second, and us per simulated step per core.
-The target is <= 60 s wall for all four on 2 cores. Figures, not
-thresholds: these machines are shared and noisy.
+simulated seconds per wall second, the CPU time of the simulations (s,
+summed over the workers), us of CPU per simulated step, and the wall time
+that CPU time projects to on idle cores (cpu / workers). The target is
+<= 60 s wall for all four on 2 cores. Figures, not thresholds: these
+machines are shared and noisy (when other jobs load the cores, read the
+CPU figures).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -33,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     workers = args.workers or default_workers()
     out: dict[str, dict] = {}
-    total_wall = total_sim = 0.0
+    total_wall = total_sim = total_cpu = 0.0
     for name in args.experiments:
         blocked = device_unavailable(name)
         if blocked:
@@ -43,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
         r = run_experiment(name, seed=args.seed, workers=workers)["run"]
         wall = time.perf_counter() - t0
         T = get_experiment(name).T
-        sim = r["sim_time_s"]
+        sim, cpu = r["sim_time_s"], r["cpu_s"]
         out[name] = {
             "participants": r["participants"],
             "trials": r["trials"],
@@ -51,15 +55,21 @@ def main(argv: list[str] | None = None) -> int:
             "wall_s": round(wall, 2),
             "sim_s": round(sim, 1),
             "sim_s_per_wall_s": round(sim / wall, 1),
-            "us_per_step_per_core": round(wall * workers / (sim / T) * 1e6, 2),
+            "cpu_s": round(cpu, 2),
+            "cpu_us_per_step": round(cpu / (sim / T) * 1e6, 2),
+            "idle_wall_s": round(cpu / workers, 2),
         }
         total_wall += wall
         total_sim += sim
+        total_cpu += cpu
     out["total"] = {
         "workers": workers,
         "wall_s": round(total_wall, 2),
         "sim_s": round(total_sim, 1),
         "sim_s_per_wall_s": round(total_sim / total_wall, 1) if total_wall else None,
+        "cpu_s": round(total_cpu, 2),
+        "idle_wall_s": round(total_cpu / workers, 2),
+        "load_1min": round(os.getloadavg()[0], 2),
     }
     if args.json:
         print(json.dumps(out))

@@ -38,14 +38,19 @@ sub-movement's plan is over and the seen tool has come to rest (seen speed
 < V_SETTLE, or after tau_v + MAX_EXTRA_WAIT), if the seen error
 e = target - p(t - tau_v) exceeds the visual threshold theta (a fraction of
 the clearance between the dots, (target diameter - tool diameter) / 2) a
-corrective minimum-jerk sub-movement of duration d_c moves the pointer from
-the last plan end to the seen dot plus a gain g <= 1 of the seen error,
+corrective minimum-jerk sub-movement of duration d_c moves the pointer on
+from the last plan end by a gain g <= 1 of the seen error, or, if the dot
+went past the target (e points back against the last sub-movement), lets go
+of the push and re-aims from the dot seen:
 
-    r_1' = p(t - tau_v) + g e + n,   n ~ N(0, (c_e g |e| + s_0)^2 I)
+    r_1' = r_1 + g e + n               (e . (r_1 - r_0) >= 0: push on)
+    r_1' = p(t - tau_v) + g e + n      (otherwise: re-aim from the dot)
+    n ~ N(0, (c_e g |e| + s_0)^2 I)
 
-(a correction goes from where the hand is seen to the target, Crossman &
-Goodeve 1983; Meyer et al. 1988: re-aiming from the seen dot also lets go
-of any push the grip held against friction or the robot). These are the
+(a correction aims from where the hand is to the target, Crossman &
+Goodeve 1983; Meyer et al. 1988. Pushing on lets the grip build up the
+force that breaks static friction on device A; re-aiming after an
+overshoot keeps that force from driving stick-slip hunting.) These are the
 corrective sub-movements near the target.
 
 Tracking (Exp. II, IV). Pursuit with the path drawn (Krendel & McRuer

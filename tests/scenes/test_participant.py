@@ -129,3 +129,14 @@ def test_same_seed_same_movement():
         result, samples = run_trial(world, 1)
         runs.append((result.T, result.D, samples[-1]))
     assert runs[0] == runs[1]
+
+
+@pytest.mark.parametrize("setting", ["C0", "C2"])
+def test_reaches_within_half_a_millimetre_on_device_A(setting):
+    pytest.importorskip("scenes.fivebar")
+    world = make_world("I", setting, driver=VirtualParticipant.from_seed(0, 1))
+    geo = EXPERIMENTS["I"].geometry
+    result, samples = run_trial(world, 0, timeout=20.0)
+    gx, gy = geo.targets[0]
+    assert math.hypot(samples[-1].px - gx, samples[-1].py - gy) <= geo.tolerance
+    assert 0.149 < result.D < 0.3
