@@ -93,6 +93,7 @@ TRAIL_SECONDS = 2.0  # fading trail length, s
 TRAIL_STILL = 2e-4  # a trail spanning less than this is not drawn, m
 PLOT_SECONDS = 4.0  # live plot window, s
 PLOT_PERIOD = 0.1  # wall time between plot updates, s
+IDLE_PLOT_PERIOD = 1.0  # the same while nothing moves, s
 STATUS_PERIOD = 0.25  # wall time between status-line updates, s
 BLUE, RED, ORANGE, GREEN = (30, 90, 255), (230, 30, 30), (255, 140, 0), (20, 160, 60)
 GREY, PURPLE, DARK = (120, 120, 120), (150, 60, 200), (60, 60, 60)
@@ -272,6 +273,8 @@ class Page:
         self._target_offset = (0.0, 0.0)
         self._last_plot = -math.inf
         self._last_status = -math.inf
+        self._last_drawn: tuple | None = None
+        self._still = False
         self._beeps_done: set[int] = set()
         self._beep_n = 0
         self._error_shown: str | None = None
@@ -475,6 +478,7 @@ class Page:
 
     def _draw_geometry(self, v: WorldView, first: bool) -> None:
         """Static parts: circles, curve, camera, task and device choice. On every new world."""
+        self._last_drawn = None
         self.gui_task.value = {k: n for n, k in TASKS.items()}[v.task]
         self.gui_device.value = {k: n for n, k in DEVICES.items()}[v.device]
         z = 0.0
@@ -714,7 +718,7 @@ class Page:
                 self._last_status = wall
                 self._draw_status(snap, v)
             self._countdown(v)
-            if wall - self._last_plot >= PLOT_PERIOD:
+            if wall - self._last_plot >= (IDLE_PLOT_PERIOD if self._still else PLOT_PERIOD):
                 self._last_plot = wall
                 self._draw_plots(snap)
         self.client.flush()  # send now, not at the next 1/60 s message window
@@ -723,6 +727,7 @@ class Page:
         s = v.setting
         if s != self._synced_setting:
             self._synced_setting = s
+            self._last_drawn = None  # redraw the state (proxy shown or not, ...)
             for name, h in self.gui_params.items():
                 h.value = float(getattr(s, name))
             for name, h in self.gui_log.items():
@@ -765,6 +770,17 @@ class Page:
         if s is None:
             return
         show = self.gui_forces.value
+        hs = v.hand
+        drawn = (*s[1:13], s.saturated, hs.gripping, hs.x, hs.y, show, self.gui_trail.value)
+        last = self._last_drawn
+        self._still = (
+            last is not None
+            and not self.n_trail.visible  # a fading trail still changes
+            and max(abs(a - b) for a, b in zip(drawn, last, strict=True)) < 1e-7
+        )
+        if self._still:
+            return  # nothing moved: no messages (an idle tab costs next to nothing)
+        self._last_drawn = drawn
         z = 0.002
         self.n_tool.position = (s.px, s.py, z)
         self.n_grab.position = (s.px, s.py, 0.0015)
