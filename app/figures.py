@@ -41,13 +41,8 @@ def bar_plot(summary: dict, measure: str, path: str | Path, title: str = "") -> 
     ax.set_ylabel(f"{LABELS.get(measure, measure)} ({UNITS.get(measure, '')})")
     ax.set_title(title or f"Experiment {summary['experiment']}: {LABELS.get(measure, measure)}")
     tests = {(t["a"], t["b"]): t for t in summary["tests"] if t["measure"] == measure}
-    finite = [m for m in means if m == m]
     lo = min([0.0] + [m - s for m, s in zip(means, sds, strict=True) if m == m])
     hi = max([0.0] + [m + s for m, s in zip(means, sds, strict=True) if m == m])
-    if measure == "L" and finite:  # log errors are negative: zoom onto the bars
-        lo = min(m - s for m, s in zip(means, sds, strict=True) if m == m)
-        hi = max(m + s for m, s in zip(means, sds, strict=True) if m == m)
-        ax.set_ylim(lo - 0.15 * (hi - lo + 1e-9), hi + 0.3 * (hi - lo + 1e-9))
     span = hi - lo if hi > lo else 1.0
     for i in range(len(FIGURE_ORDER) - 1):
         a, b = FIGURE_ORDER[i], FIGURE_ORDER[i + 1]
@@ -58,8 +53,8 @@ def bar_plot(summary: dict, measure: str, path: str | Path, title: str = "") -> 
         y = hi + 0.06 * span
         ax.plot([i + 0.1, i + 0.9], [y, y], color="black", linewidth=0.8)
         ax.text(i + 0.5, y + 0.01 * span, mark, ha="center", va="bottom", fontsize=8)
-    if measure != "L":
-        ax.set_ylim(min(lo, 0.0), hi + 0.2 * span)
+    ax.axhline(0.0, color="black", linewidth=0.6)
+    ax.set_ylim(lo - (0.05 * span if lo < 0 else 0.0), hi + 0.2 * span)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path)
