@@ -58,6 +58,8 @@ def test_positioning_trial_by_dragging_onto_the_target(browser, demo):
     page, tab = open_tab(browser, demo)
     page.get_by_role("button", name="Start trial").click()
     wait_for(lambda: view(tab).phase == "reach", 10, "the start beep")
+    beeps = page.evaluate("() => Array.from(document.querySelectorAll('audio'), a => a.dataset.n)")
+    assert beeps and int(beeps[-1]) >= 3  # 3, 2, 1 (and go): one <audio autoplay> each
     v = view(tab)
     tx, ty = v.targets[v.target]
     drag(page, node_xy(page, "/ws/tool_grab"), world_xy(page, tx, ty, 0.0015), hold=0.3)
