@@ -92,24 +92,30 @@ def run(args) -> int:
         raise ValueError(f"--timeout must be > 0 s, got {args.timeout}")
     out = Path(args.out)
     status = 0
+    ready = []
     for name in names:
         blocked = device_unavailable(name)
         if blocked:
             print(f"experiment {name}: blocked: {blocked}", file=sys.stderr)
             status = status if args.experiment == "all" else 1
-            continue
+        else:
+            ready.append(name)
+    if not ready:
+        return status
+    # One pool for all of them: the long device-A jobs first, the short ones fill the tail.
+    results = run_experiments(
+        ready,
+        participants=args.participants,
+        seed=args.seed,
+        practice=not args.no_practice,
+        timeout=args.timeout,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        record=args.record,
+        progress=None if args.quiet else progress_bar("experiment " + ", ".join(ready)),
+    )
+    for name, result in results.items():
         folder = out / name if args.experiment == "all" else out
-        result = run_experiment(
-            name,
-            participants=args.participants,
-            seed=args.seed,
-            practice=not args.no_practice,
-            timeout=args.timeout,
-            workers=args.workers,
-            scheduler=args.scheduler,
-            record=args.record,
-            progress=None if args.quiet else progress_bar(f"experiment {name}"),
-        )
         paths = write_outputs(folder, result)
         if not args.quiet:
             print(report(result))
@@ -269,47 +275,83 @@ def run_experiment(
     progress: Callable[[int, int], None] | None = None,
 ) -> dict:
     """Run a whole cohort; returns summary (Contract 4), rows, per-participant info."""
+    return run_experiments(
+        [name],
+        participants,
+        seed,
+        practice=practice,
+        timeout=timeout,
+        workers=workers,
+        scheduler=scheduler,
+        record=record,
+        progress=progress,
+    )[name]
+
+
+def run_experiments(
+    names: Sequence[str],
+    participants: int | None = None,
+    seed: int = 0,
+    *,
+    practice: bool = True,
+    timeout: float = TRIAL_TIMEOUT,
+    workers: int | None = None,
+    scheduler=None,
+    record: int = 0,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict[str, dict]:
+    """Run the cohorts of several experiments as one set of jobs (one per participant,
+    in the order of `names`); returns name -> the result of `run_experiment`.
+    `wall_s` in each result is the wall time of the whole set."""
     from scenes.presets import COMPARISONS, get_experiment
 
     from .stats import summarize
 
-    exp = get_experiment(name)
-    n = exp.participants if participants is None else int(participants)
-    if n < 1:
-        raise ValueError(f"participants must be >= 1, got {n}")
+    sizes = {}
+    for name in names:
+        n = get_experiment(name).participants if participants is None else int(participants)
+        if n < 1:
+            raise ValueError(f"participants must be >= 1, got {n}")
+        sizes[name] = n
     t0 = time.perf_counter()
-    jobs = [(name, i, seed, practice, timeout, i < record) for i in range(n)]
-    results = map_jobs(
-        run_participant, jobs, workers=workers, scheduler=scheduler, progress=progress
-    )
+    jobs = [
+        (name, i, seed, practice, timeout, i < record) for name in names for i in range(sizes[name])
+    ]
+    done = map_jobs(run_participant, jobs, workers=workers, scheduler=scheduler, progress=progress)
     wall = time.perf_counter() - t0
-    rows = [r for res in results for r in res["rows"]]
-    main = [r for r in rows if r["block"] == "main"]
-    summary = summarize(name, exp.task, main, n, seed, COMPARISONS)
-    sim = sum(res["sim_time"] for res in results)
-    return {
-        "summary": summary,
-        "task": exp.task,
-        "device": exp.device,
-        "rows": rows,
-        "participants": results,
-        "run": {
-            "experiment": name,
-            "participants": n,
-            "seed": seed,
-            "practice": practice,
-            "countdown_s": COUNTDOWN,
-            "timeout_s": timeout,
-            "timeouts": sum(res["timeouts"] for res in results),
-            "trials": len(main),
-            "sim_time_s": sim,
-            "wall_s": wall,
-            "sim_s_per_wall_s": sim / wall if wall > 0 else None,
-            "cpu_s": sum(res["cpu"] for res in results),  # CPU time of the simulations
-            "executor": "dask" if scheduler is not None else f"processes:{workers or 'auto'}",
-            "params": [res["params"] for res in results],
-        },
-    }
+    out = {}
+    for name in names:
+        exp = get_experiment(name)
+        results = [r for r in done if r["experiment"] == name]
+        n = sizes[name]
+        rows = [r for res in results for r in res["rows"]]
+        main = [r for r in rows if r["block"] == "main"]
+        summary = summarize(name, exp.task, main, n, seed, COMPARISONS)
+        sim = sum(res["sim_time"] for res in results)
+        out[name] = {
+            "summary": summary,
+            "task": exp.task,
+            "device": exp.device,
+            "rows": rows,
+            "participants": results,
+            "run": {
+                "experiment": name,
+                "participants": n,
+                "seed": seed,
+                "practice": practice,
+                "countdown_s": COUNTDOWN,
+                "timeout_s": timeout,
+                "timeouts": sum(res["timeouts"] for res in results),
+                "trials": len(main),
+                "sim_time_s": sim,
+                "wall_s": wall,
+                "run_with": list(names),
+                "cpu_s": sum(res["cpu"] for res in results),  # CPU time of the simulations
+                "executor": "dask" if scheduler is not None else f"processes:{workers or 'auto'}",
+                "params": [res["params"] for res in results],
+            },
+        }
+    return out
 
 
 # -- outputs --------------------------------------------------------------------------
@@ -383,8 +425,12 @@ def report(result: dict) -> str:
     head = (
         f"Experiment {r['experiment']} (device {result['device']}, {result['task']}): "
         f"{r['participants']} virtual participants, seed {r['seed']}, {r['trials']} trials, "
-        f"{r['timeouts']} timeouts, {r['sim_time_s']:.0f} s simulated in {r['wall_s']:.1f} s"
+        f"{r['timeouts']} timeouts, {r['sim_time_s']:.0f} s simulated"
     )
+    if len(r.get("run_with", ())) > 1:
+        head += f"; {' + '.join(r['run_with'])} together in {r['wall_s']:.1f} s"
+    else:
+        head += f" in {r['wall_s']:.1f} s"
     return head + "\n\n" + format_tables(result["summary"], result["task"]) + "\n"
 
 

@@ -1,16 +1,16 @@
 """Wall time of the paper's experiments with their full cohorts of virtual participants.
 
-    python benchmarks/experiment.py [--experiments III IV] [--workers 2] [--json]
+    python benchmarks/experiment.py [--experiments I II III IV] [--workers 2] [--json]
 
-Runs each experiment as `haptic-guide experiment` does (practice + measured
-trials, the paper's cohort: 8, 8, 14, 19 participants), without writing
-files, and prints per experiment: wall time (s), simulated time (s),
-simulated seconds per wall second, the CPU time of the simulations (s,
-summed over the workers), us of CPU per simulated step, and the wall time
-that CPU time projects to on idle cores (cpu / workers). The target is
-<= 60 s wall for all four on 2 cores. Figures, not thresholds: these
-machines are shared and noisy (when other jobs load the cores, read the
-CPU figures).
+Runs each experiment alone as `haptic-guide experiment X` does (practice +
+measured trials, the paper's cohorts: 8, 8, 14, 19 participants), without
+writing files, then all of them together in one pool as `experiment all`
+does. Prints per experiment: wall time (s), simulated time (s), simulated
+seconds per wall second, the CPU time of the simulations (s, summed over
+the workers), us of CPU per simulated step, and the wall time that CPU time
+projects to on idle cores (cpu / workers). The target is <= 60 s wall for
+all four on 2 cores. Figures, not thresholds: these machines are shared and
+noisy (when other jobs load the cores, read the CPU figures).
 """
 
 from __future__ import annotations
@@ -24,7 +24,12 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.experiment import default_workers, device_unavailable, run_experiment  # noqa: E402
+from app.experiment import (  # noqa: E402
+    default_workers,
+    device_unavailable,
+    run_experiment,
+    run_experiments,
+)
 from scenes.presets import get_experiment  # noqa: E402
 
 
@@ -33,16 +38,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--experiments", nargs="+", default=["I", "II", "III", "IV"])
     p.add_argument("--workers", type=int, default=None, help="default: the cores")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-together", action="store_true", help="skip the run of all in one pool")
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
     workers = args.workers or default_workers()
     out: dict[str, dict] = {}
+    ready = []
     total_wall = total_sim = total_cpu = 0.0
     for name in args.experiments:
         blocked = device_unavailable(name)
         if blocked:
             out[name] = {"blocked": blocked}
             continue
+        ready.append(name)
         t0 = time.perf_counter()
         r = run_experiment(name, seed=args.seed, workers=workers)["run"]
         wall = time.perf_counter() - t0
@@ -62,20 +70,32 @@ def main(argv: list[str] | None = None) -> int:
         total_wall += wall
         total_sim += sim
         total_cpu += cpu
-    out["total"] = {
+    out["one_by_one"] = {
         "workers": workers,
         "wall_s": round(total_wall, 2),
         "sim_s": round(total_sim, 1),
         "sim_s_per_wall_s": round(total_sim / total_wall, 1) if total_wall else None,
         "cpu_s": round(total_cpu, 2),
         "idle_wall_s": round(total_cpu / workers, 2),
-        "load_1min": round(os.getloadavg()[0], 2),
     }
+    if ready and not args.no_together:
+        t0 = time.perf_counter()
+        rs = run_experiments(ready, seed=args.seed, workers=workers)
+        wall = time.perf_counter() - t0
+        sim = sum(r["run"]["sim_time_s"] for r in rs.values())
+        out["together"] = {
+            "experiments": "+".join(ready),
+            "wall_s": round(wall, 2),
+            "sim_s": round(sim, 1),
+            "sim_s_per_wall_s": round(sim / wall, 1),
+            "cpu_s": round(sum(r["run"]["cpu_s"] for r in rs.values()), 2),
+        }
+    out["load_1min"] = {"after": round(os.getloadavg()[0], 2)}
     if args.json:
         print(json.dumps(out))
     else:
         for name, r in out.items():
-            print(f"{name:>6}: " + ", ".join(f"{k} {v}" for k, v in r.items()))
+            print(f"{name:>10}: " + ", ".join(f"{k} {v}" for k, v in r.items()))
     return 0
 
 

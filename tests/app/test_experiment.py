@@ -117,3 +117,34 @@ def test_blocked_device_is_reported(tmp_path, capsys, monkeypatch):
 def test_rejects_bad_flags(tmp_path):
     assert main(["experiment", "III", "--participants", "1", "--out", str(tmp_path)]) == 2
     assert main(["experiment", "III", "--timeout", "0", "--out", str(tmp_path)]) == 2
+
+
+def test_all_runs_one_pool_and_writes_a_folder_per_experiment(tmp_path, monkeypatch):
+    import app.experiment
+
+    monkeypatch.setattr(app.experiment, "NAMES", ("III", "IV"))  # keep it small
+    code = main(
+        [
+            "experiment",
+            "all",
+            "--participants",
+            "2",
+            "--seed",
+            "11",
+            "--out",
+            str(tmp_path),
+            "--no-practice",
+            "--record",
+            "0",
+            "--workers",
+            "2",
+            "--quiet",
+        ]
+    )
+    assert code == 0
+    for name in ("III", "IV"):
+        s = json.loads((tmp_path / name / "summary.json").read_text())
+        assert s["experiment"] == name and s["participants"] == 2
+    alone = run_experiment("IV", participants=2, seed=11, practice=False, workers=1)["summary"]
+    assert json.loads((tmp_path / "IV" / "summary.json").read_text()) == alone
+    assert not list((tmp_path / "III").glob("*.rrd"))
