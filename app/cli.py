@@ -15,6 +15,7 @@ COMMANDS = {
     "serve": "app.serve",
     "simulate": "app.simulate",
     "experiment": "app.experiment",
+    "sweep": "app.sweep",
     "review": "app.review",
     "bench": "app.bench",
 }
