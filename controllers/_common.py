@@ -22,6 +22,15 @@ def check(name: str, value: float, unit: str, *, positive: bool = False) -> floa
     return v
 
 
+def check_fields(obj, spec: tuple[tuple[str, str, bool], ...]) -> None:
+    """Validate (and coerce to float) fields of a frozen dataclass in __post_init__.
+
+    spec: (field name, unit, must be > 0) for each field.
+    """
+    for name, unit, positive in spec:
+        object.__setattr__(obj, name, check(name, getattr(obj, name), unit, positive=positive))
+
+
 def clip_norm(x: float, y: float, limit: float) -> tuple[float, float, bool]:
     """limit * sat((x, y) / limit): clip to Euclidean length `limit`, keep direction.
 

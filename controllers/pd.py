@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._common import as_xy, check, clip_norm
+from ._common import as_xy, check_fields, clip_norm
 from .psmc import ProxyState
 
 
@@ -25,15 +25,15 @@ class PDParams:
     T: float  # sample interval, s (> 0)
 
     def __post_init__(self) -> None:
-        for name, unit, positive in (
-            ("K", "N/m", True),
-            ("H", "s", False),
-            ("F", "N", False),
-            ("T", "s", True),
-        ):
-            object.__setattr__(
-                self, name, check(name, getattr(self, name), unit, positive=positive)
-            )
+        check_fields(
+            self,
+            (
+                ("K", "N/m", True),
+                ("H", "s", False),
+                ("F", "N", False),
+                ("T", "s", True),
+            ),
+        )
 
 
 def pd_step(

@@ -20,7 +20,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._common import as_xy, check, clip_norm
+from ._common import as_xy, check_fields, clip_norm
 
 
 @dataclass(frozen=True)
@@ -32,16 +32,16 @@ class PSMCParams:
     T: float  # sample interval, s (> 0)
 
     def __post_init__(self) -> None:
-        for name, unit, positive in (
-            ("K", "N/m", True),
-            ("B", "N s/m", False),
-            ("H", "s", False),
-            ("F", "N", False),
-            ("T", "s", True),
-        ):
-            object.__setattr__(
-                self, name, check(name, getattr(self, name), unit, positive=positive)
-            )
+        check_fields(
+            self,
+            (
+                ("K", "N/m", True),
+                ("B", "N s/m", False),
+                ("H", "s", False),
+                ("F", "N", False),
+                ("T", "s", True),
+            ),
+        )
 
 
 class ProxyState(NamedTuple):

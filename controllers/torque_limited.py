@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._common import as_xy, check
+from ._common import as_xy, check_fields
 from .psmc import ProxyState, proxy_update, sliding_force
 
 # |det J| below this fraction of |J|_F^2 / 2 counts as singular (then J^-T
@@ -36,16 +36,16 @@ class TorqueLimitedParams:
     T: float  # sample interval, s (> 0)
 
     def __post_init__(self) -> None:
-        for name, unit, positive in (
-            ("K", "N/m", True),
-            ("B", "N s/m", False),
-            ("H", "s", False),
-            ("F_tau", "N m", False),
-            ("T", "s", True),
-        ):
-            object.__setattr__(
-                self, name, check(name, getattr(self, name), unit, positive=positive)
-            )
+        check_fields(
+            self,
+            (
+                ("K", "N/m", True),
+                ("B", "N s/m", False),
+                ("H", "s", False),
+                ("F_tau", "N m", False),
+                ("T", "s", True),
+            ),
+        )
 
 
 def torque_limited_step(

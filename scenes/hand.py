@@ -23,7 +23,7 @@ import math
 from dataclasses import dataclass, replace
 from typing import NamedTuple
 
-from controllers._common import check, clip_norm
+from controllers._common import check_fields, clip_norm
 
 
 @dataclass(frozen=True)
@@ -34,15 +34,15 @@ class HandParams:
     smoothing: float = 0.03  # pointer-following time constant tau_s, s
 
     def __post_init__(self) -> None:
-        for name, unit, positive in (
-            ("stiffness", "N/m", False),
-            ("damping", "N s/m", False),
-            ("force_cap", "N", False),
-            ("smoothing", "s", True),
-        ):
-            object.__setattr__(
-                self, name, check(name, getattr(self, name), unit, positive=positive)
-            )
+        check_fields(
+            self,
+            (
+                ("stiffness", "N/m", False),
+                ("damping", "N s/m", False),
+                ("force_cap", "N", False),
+                ("smoothing", "s", True),
+            ),
+        )
 
 
 # Per device: the five-bar (A) needs > 22 N to break its joint friction and

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import pymunk
 
-from controllers._common import check
+from controllers._common import check_fields
 
 
 @dataclass(frozen=True)
@@ -30,16 +30,16 @@ class PointToolConfig:
     T: float = 1.0 / 1600.0  # sample interval, s
 
     def __post_init__(self) -> None:
-        for name, unit, positive in (
-            ("mass", "kg", True),
-            ("friction", "N", False),
-            ("damping", "N s/m", False),
-            ("quantization", "m", False),
-            ("T", "s", True),
-        ):
-            object.__setattr__(
-                self, name, check(name, getattr(self, name), unit, positive=positive)
-            )
+        check_fields(
+            self,
+            (
+                ("mass", "kg", True),
+                ("friction", "N", False),
+                ("damping", "N s/m", False),
+                ("quantization", "m", False),
+                ("T", "s", True),
+            ),
+        )
 
 
 def quantize(x: float, q: float) -> float:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from controllers._common import check
+from controllers._common import check_fields
 
 CONTROLLERS = ("psmc", "pd", "tl_psmc", "none")
 SETTING_NAMES = ("C0", "C1", "C2", "C3", "C4", "C5", "PD")
@@ -42,17 +42,17 @@ class Setting:
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS:
             raise ValueError(f"controller must be one of {CONTROLLERS}, got {self.controller!r}")
-        for name, unit, positive in (
-            ("K", "N/m", True),
-            ("B", "N s/m", False),
-            ("H", "s", False),
-            ("F", "N", False),
-            ("F_tau", "N m", False),
-            ("T", "s", True),
-        ):
-            object.__setattr__(
-                self, name, check(name, getattr(self, name), unit, positive=positive)
-            )
+        check_fields(
+            self,
+            (
+                ("K", "N/m", True),
+                ("B", "N s/m", False),
+                ("H", "s", False),
+                ("F", "N", False),
+                ("F_tau", "N m", False),
+                ("T", "s", True),
+            ),
+        )
 
     def with_(self, **changes) -> Setting:
         """A validated copy with some fields changed (name becomes 'custom' unless given)."""
