@@ -25,14 +25,19 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from app.session import Session  # noqa: E402
+from app.session import BATCH_PERIOD, Session  # noqa: E402
 from app.ui import build_world, view_of  # noqa: E402
 
 
-def run(n: int, seconds: float) -> dict:
+def run(n: int, seconds: float, batch: float = BATCH_PERIOD) -> dict:
     sys.setswitchinterval(0.001)  # as `serve` does
     sessions = [
-        Session(build_world("B", "positioning", "C2", seed=i), view=view_of, name=f"s{i}")
+        Session(
+            build_world("B", "positioning", "C2", seed=i),
+            view=view_of,
+            name=f"s{i}",
+            batch_period=batch,
+        )
         for i in range(n)
     ]
     for s in sessions:
@@ -88,12 +93,16 @@ def run(n: int, seconds: float) -> dict:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seconds", type=float, default=10.0)
-    ap.add_argument("--counts", default="10,20,30,40,60,80")
+    ap.add_argument("--counts", default="10,12,15,20,30,40")
+    ap.add_argument("--batch", type=float, default=BATCH_PERIOD, help="batch period, s")
     args = ap.parse_args()
     best = best_lag = 0
-    print(f"serve_sessions: T = 1/1600 s, {args.seconds:.0f} s per count, {os.cpu_count()} cores")
+    print(
+        f"serve_sessions: T = 1/1600 s, batches every {args.batch * 1e3:g} ms, "
+        f"{args.seconds:.0f} s per count, {os.cpu_count()} cores"
+    )
     for n in (int(c) for c in args.counts.split(",")):
-        r = run(n, args.seconds)
+        r = run(n, args.seconds, args.batch)
         print(
             f"  {n:4d} sessions: min RTF {r['rtf_min']:.4f}, max lag p99 "
             f"{r['lag_p99_max_ms']:.1f} ms, stalls {r['stalls']}, process CPU "
