@@ -237,6 +237,30 @@ def _ring(centre, radius: float, z: float, n: int = 48) -> np.ndarray:
     return np.stack((pts[:-1], pts[1:]), axis=1)
 
 
+def _grid_lines(half: float) -> tuple[np.ndarray, np.ndarray]:
+    """x = const and y = const lines every 1 cm over [-half, half]; True every 5 cm."""
+    n = round(half / 0.01)
+    k = np.arange(-n, n + 1)
+    c = k * 0.01
+    vert = np.stack(
+        (np.column_stack((c, -half + 0 * c, 0 * c)), np.column_stack((c, half + 0 * c, 0 * c))),
+        axis=1,
+    )
+    horiz = vert[:, :, [1, 0, 2]]
+    major = np.concatenate((k % 5 == 0, k % 5 == 0))
+    return np.concatenate((vert, horiz)).astype(np.float32), major
+
+
+def _grid(half: float) -> np.ndarray:
+    return _grid_lines(half)[0]
+
+
+def GRID_COLORS(half: float) -> np.ndarray:  # noqa: N802 (reads like the constant it is)
+    major = _grid_lines(half)[1]
+    c = np.where(major[:, None], 200, 235).astype(np.uint8)
+    return np.repeat(np.repeat(c[:, None, :], 2, axis=1), 3, axis=2)
+
+
 def _polyline(xy: np.ndarray, z: float) -> np.ndarray:
     pts = np.column_stack((xy, np.full(len(xy), z)))
     return np.stack((pts[:-1], pts[1:]), axis=1)
@@ -323,17 +347,9 @@ class Page:
         sc = self.client.scene
         sc.configure_environment_map(None)
         sc.set_up_direction("+z")
-        self.grid = sc.add_grid(
-            "/ws/grid",
-            width=0.6,
-            height=0.6,
-            cell_size=0.01,
-            section_size=0.05,
-            plane="xy",
-            position=(0.0, 0.0, -0.002),
-            cell_color=(230, 230, 230),
-            section_color=(200, 200, 200),
-            shadow_opacity=0.0,
+        # Scale: 1 cm grid lines, every 5th darker (plain lines: cheap in software WebGL).
+        self.grid = sc.add_line_segments(
+            "/ws/grid", _grid(0.3), GRID_COLORS(0.3), thickness=1.0, thickness_units="screen"
         )
         self.n_centre = sc.add_line_segments(
             "/ws/centre", _ring((0, 0), 0.0025, 0.0), DARK, thickness=1.5, thickness_units="screen"
@@ -500,8 +516,10 @@ class Page:
         self.n_tool.radius = v.tool_diameter / 2
         self.n_links.visible = bool(v.segments)
         (cx, cy), extent = workspace_frame(v)
-        self.grid.width = self.grid.height = 4 * extent
-        self.grid.position = (cx, cy, -0.002)
+        half = math.ceil(2 * extent / 0.05) * 0.05
+        self.grid.points = _grid(half)
+        self.grid.colors = GRID_COLORS(half)
+        self.grid.position = (round(cx / 0.05) * 0.05, round(cy / 0.05) * 0.05, -0.002)
         self.n_countdown.position = (cx, cy + extent - 0.015, 0.01)
         if first:  # the server's initial camera already shows the first world
             return
