@@ -21,25 +21,19 @@ from dataclasses import replace
 import numpy as np
 import pymunk
 
+from ._chipmunk import lowlevel
 from .fivebar_kinematics import FiveBarConfig, FiveBarKinematics, Mat2, Vec2
 
-try:  # pymunk's own cffi bindings, the calls behind its property setters
-    from pymunk._chipmunk import lib as _cp
-
-    _LOWLEVEL = all(
-        hasattr(_cp, f)
-        for f in (
-            "cpBodyGetAngle",
-            "cpBodyGetPosition",
-            "cpBodyGetVelocityAtLocalPoint",
-            "cpBodySetTorque",
-            "cpBodyApplyForceAtLocalPoint",
-            "cpConstraintSetMaxForce",
-            "cpSpaceStep",
-        )
-    )
-except ImportError:  # pragma: no cover - another pymunk layout: public API only
-    _cp, _LOWLEVEL = None, False
+_cp = lowlevel(
+    "cpBodyGetAngle",
+    "cpBodyGetPosition",
+    "cpBodyGetVelocityAtLocalPoint",
+    "cpBodySetTorque",
+    "cpBodyApplyForceAtLocalPoint",
+    "cpConstraintSetMaxForce",
+    "cpSpaceStep",
+)
+_LOWLEVEL = _cp is not None
 
 _TAU = 2.0 * math.pi
 

@@ -20,6 +20,10 @@ import pymunk
 
 from controllers._common import check_fields
 
+from ._chipmunk import lowlevel
+
+_cp = lowlevel("cpBodySetForce", "cpSpaceStep", "cpBodyGetPosition", "cpBodyGetVelocity")
+
 
 @dataclass(frozen=True)
 class PointToolConfig:
@@ -52,7 +56,7 @@ class PointTool:
 
     name = "B"
 
-    def __init__(self, config: PointToolConfig | None = None) -> None:
+    def __init__(self, config: PointToolConfig | None = None, *, fast: bool = True) -> None:
         self.config = c = config or PointToolConfig()
         self.T = c.T
         self._q = c.quantization
@@ -66,6 +70,8 @@ class PointTool:
             joint.max_bias = 0.0  # no position correction: pure velocity friction
             joint.max_force = c.friction
             self.space.add(joint)
+        # the cffi handles behind body and space for the hot step (None: public API)
+        self._hot = (self.body._body, self.space._space) if fast and _cp is not None else None
         self.reset((0.0, 0.0))
 
     def reset(self, p: tuple[float, float]) -> None:
@@ -76,8 +82,13 @@ class PointTool:
 
     def _read(self) -> None:
         """Copy the body's state into floats once per step (pymunk reads cost ~0.5 us)."""
-        self._x, self._y = x, y = self.body.position
-        self._vx, self._vy = self.body.velocity
+        if self._hot is not None:
+            p, v = _cp.cpBodyGetPosition(self._hot[0]), _cp.cpBodyGetVelocity(self._hot[0])
+            self._x, self._y = x, y = p.x, p.y
+            self._vx, self._vy = v.x, v.y
+        else:
+            self._x, self._y = x, y = self.body.position
+            self._vx, self._vy = self.body.velocity
         q = self._q
         self._meas = (x, y) if q == 0.0 else (quantize(x, q), quantize(y, q))
 
@@ -95,11 +106,13 @@ class PointTool:
 
     def step(self, fx: float, fy: float, hx: float, hy: float, tau=None) -> None:
         c = self._c
-        if c:
-            self.body.force = (fx + hx - c * self._vx, fy + hy - c * self._vy)
+        force = (fx + hx - c * self._vx, fy + hy - c * self._vy) if c else (fx + hx, fy + hy)
+        if self._hot is not None:
+            _cp.cpBodySetForce(self._hot[0], force)
+            _cp.cpSpaceStep(self._hot[1], self.T)
         else:
-            self.body.force = (fx + hx, fy + hy)
-        self.space.step(self.T)
+            self.body.force = force
+            self.space.step(self.T)
         self._read()
 
     def segments(self) -> list:

@@ -69,3 +69,17 @@ def test_encoder_quantization():
 def test_bad_config_is_named(field):
     with pytest.raises(ValueError, match=f"^{field} must be"):
         PointToolConfig(**{field: -1.0})
+
+
+def test_fast_path_is_bit_identical_to_the_public_api():
+    runs = []
+    for fast in (True, False):
+        d = PointTool(PointToolConfig(mass=0.2, friction=0.05, damping=0.5, T=T), fast=fast)
+        trace = []
+        for k in range(3000):
+            push = 0.2 if (k // 400) % 2 == 0 else -0.15
+            d.step(push, 0.3 * push, 0.01 * (k % 7), 0.0)
+            trace.append((*d.position(), *d.velocity()))
+        runs.append(trace)
+    assert runs[0] == runs[1]
+    assert max(abs(x) for x, *_ in runs[0]) > 0.01  # it really moved
