@@ -100,6 +100,25 @@ GREY, PURPLE, DARK = (120, 120, 120), (150, 60, 200), (60, 60, 60)
 TRAIL_OLD = (215, 225, 255)  # the colour the trail fades to
 
 
+# (title, series) of the force plot: Cartesian limit F, or joint-torque limit F_tau.
+PLOT_F = (
+    "robot force |f| and its limit F",
+    (
+        viser.uplot.Series(label="t (s)"),
+        viser.uplot.Series(label="|f| (N)", stroke="orange", width=2),
+        viser.uplot.Series(label="F (N)", stroke="red", dash=[4, 4]),
+    ),
+)
+PLOT_F_JOINT = (
+    "joint torques max|tau_i| and their limit F_tau",
+    (
+        viser.uplot.Series(label="t (s)"),
+        viser.uplot.Series(label="max|tau_i| (N m)", stroke="orange", width=2),
+        viser.uplot.Series(label="F_tau (N m)", stroke="red", dash=[4, 4]),
+    ),
+)
+
+
 # ----------------------------------------------------------------- the view
 
 
@@ -298,6 +317,7 @@ class Page:
         self._last_plot = -math.inf
         self._last_status = -math.inf
         self._last_drawn: tuple | None = None
+        self._plot_joint = False
         self._still = False
         self._beeps_done: set[int] = set()
         self._beep_n = 0
@@ -592,12 +612,8 @@ class Page:
             empty = (np.zeros(2), np.zeros(2), np.zeros(2))
             self.gui_plot_f = gui.add_uplot(
                 empty,
-                (
-                    viser.uplot.Series(label="t (s)"),
-                    viser.uplot.Series(label="|f| (N)", stroke="orange", width=2),
-                    viser.uplot.Series(label="F (N)", stroke="red", dash=[4, 4]),
-                ),
-                title="robot force |f| and its limit F",
+                PLOT_F[1],
+                title=PLOT_F[0],
                 scales={"x": {"time": False}},
                 aspect=2.0,
             )
@@ -897,7 +913,17 @@ class Page:
         f = np.hypot(keep[:, FIELDS.index("fx")], keep[:, FIELDS.index("fy")])
         e = np.hypot(keep[:, FIELDS.index("ex")], keep[:, FIELDS.index("ey")]) * 1e3
         s = self._synced_setting
-        F = np.full(len(t), s.F if s is not None else np.nan)
-        FK = np.full(len(t), s.F / s.K * 1e3 if s is not None and s.K > 0 else np.nan)
+        joint = s is not None and s.controller == "tl_psmc"
+        if joint != self._plot_joint:  # eq. 16 limits the joint torques, not |f|
+            self._plot_joint = joint
+            self.gui_plot_f.title, self.gui_plot_f.series = PLOT_F_JOINT if joint else PLOT_F
+        if joint:
+            tau = np.abs(keep[:, [FIELDS.index("tau1"), FIELDS.index("tau2")]])
+            f = np.nan_to_num(tau.max(axis=1))
+            F = np.full(len(t), s.F_tau)
+            FK = np.full(len(t), np.nan)  # no F/K bound on e under a torque limit
+        else:
+            F = np.full(len(t), s.F if s is not None else np.nan)
+            FK = np.full(len(t), s.F / s.K * 1e3 if s is not None and s.K > 0 else np.nan)
         self.gui_plot_f.data = (t, f, F)
         self.gui_plot_e.data = (t, e, FK)
