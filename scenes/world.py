@@ -60,7 +60,9 @@ class World:
         task: Task,
         hand: Hand | None = None,
         driver: Callable[[World], None] | None = None,
+        experiment: str | None = None,
     ) -> None:
+        self.experiment = experiment  # whose geometry and table this world uses, if any
         self.device = device
         self.task = task
         self.hand = hand or Hand(HAND_DEFAULTS.get(device.name, HandParams()))
@@ -212,4 +214,5 @@ def make_world(
         s,
         make_task(task or exp.task, exp.name, s.T, seed),
         driver=driver,
+        experiment=exp.name,
     )
