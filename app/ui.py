@@ -17,6 +17,11 @@ and labelled when |f| = F) and the human force h (green) as arrows, the hand
 Dragging the tool is the human force: on press the hand grabs the tool, the
 pointer (offset so the tool does not jump to it) is the hand target, and the
 hand model (scenes/hand.py) turns it into h; release lets go (h = 0).
+
+"Autopilot (virtual participant)" hands the grip to a virtual participant
+(app/autopilot.py) that also starts trial after trial, for a demonstration
+without dragging; a drag takes over (the autopilot goes off), and a change of
+task or device keeps it on, driving the new world.
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 import viser
 
+from app.autopilot import carry_over, disengage, engage, engaged
 from app.results import ResultsTable
 from app.session import Session, Snapshot
 from scenes.sample import FIELDS
@@ -145,6 +151,7 @@ class WorldView:
     curve: np.ndarray | None  # (n, 2) Lissajous points (tracking)
     segments: tuple  # device links to draw
     results: tuple  # TrialResult, all of this world
+    autopilot: bool = False  # a virtual participant drives the hand (app/autopilot.py)
 
 
 def view_of(world) -> WorldView:
@@ -181,6 +188,7 @@ def view_of(world) -> WorldView:
         curve=curve,
         segments=tuple(world.device.segments()),
         results=tuple(world.results),
+        autopilot=engaged(world),
     )
 
 
@@ -298,6 +306,12 @@ def _finite(*v: float) -> bool:
     return all(isinstance(x, (int, float)) and math.isfinite(x) for x in v)
 
 
+def _take_over(world, px: float, py: float) -> None:
+    """A drag starts: the human takes the handle (the autopilot, if on, goes off)."""
+    disengage(world)
+    world.hand.grab((px, py))
+
+
 # ----------------------------------------------------------------- the page
 
 
@@ -312,6 +326,7 @@ class Page:
         self._world_key: int | None = None
         self._synced_setting = None
         self._synced_hand = None
+        self._synced_autopilot = False
         self._grab_offset = (0.0, 0.0)
         self._target_offset = (0.0, 0.0)
         self._last_plot = -math.inf
@@ -478,7 +493,7 @@ class Page:
             p = snap.sample.p if snap.sample is not None else (x, y)
             self._grab_offset = (p[0] - x, p[1] - y) if _finite(x, y) else (0.0, 0.0)
             px, py = p
-            self.session.submit(lambda w: w.hand.grab((px, py)))
+            self.session.submit(lambda w: _take_over(w, px, py))
         elif event.phase == "update":
             if not _finite(x, y):
                 return  # pointer off the plane: keep the last target
@@ -577,11 +592,18 @@ class Page:
             self.gui_start = gui.add_button("Start trial", color="green")
             self.gui_reset = gui.add_button("Reset")
             self.gui_pause = gui.add_checkbox("Pause", False)
+            self.gui_autopilot = gui.add_checkbox(
+                "Autopilot (virtual participant)",
+                False,
+                hint="a virtual participant moves the handle and runs trial after trial; "
+                "a drag takes over",
+            )
             self.gui_task = gui.add_dropdown("Task", tuple(TASKS), initial_value="positioning")
             self.gui_device = gui.add_dropdown("Device", tuple(DEVICES))
         self.gui_start.on_click(lambda e: self._do(lambda w: w.start_trial(), "start trial: "))
         self.gui_reset.on_click(lambda e: self._reset())
         self.gui_pause.on_update(lambda e: self.session.pause(self.gui_pause.value))
+        self.gui_autopilot.on_update(self._on_autopilot)
         self.gui_task.on_update(self._on_world_choice)
         self.gui_device.on_update(self._on_world_choice)
 
@@ -672,7 +694,19 @@ class Page:
             self.show_error(f"change task/device: {exc}")
             return
         session = self.session
-        self._do(lambda _old: session.replace_world(world), "change task/device: ")
+
+        def swap(old) -> None:
+            carry_over(old, world)  # the autopilot, if on, stays on
+            session.replace_world(world)
+
+        self._do(swap, "change task/device: ")
+        self._clear_message()
+
+    def _on_autopilot(self, event) -> None:
+        if event.client is None:
+            return  # our own sync from the session
+        on = self.gui_autopilot.value
+        self._do(engage if on else disengage, "autopilot: ")
         self._clear_message()
 
     def _on_preset(self, name: str) -> None:
@@ -777,6 +811,9 @@ class Page:
             )
             self.gui_params["F_tau"].visible = s.controller == "tl_psmc"
             self.gui_params["F"].visible = s.controller != "tl_psmc"
+        if v.autopilot != self._synced_autopilot:
+            self._synced_autopilot = v.autopilot
+            self.gui_autopilot.value = v.autopilot
         hp = v.hand_params
         if hp != self._synced_hand:
             self._synced_hand = hp
@@ -876,7 +913,8 @@ class Page:
         self.gui_status.content = (
             f"**{v.task}** (Exp. {v.experiment}, device {v.device}) · phase **{phase}**  \n"
             f"sim t {st.sim_time:.2f} s · lag {st.lag * 1e3:.1f} ms · RTF {st.rtf:.2f} · "
-            f"stalls {st.stalls}{' · **paused**' if st.paused else ''}{err}"
+            f"stalls {st.stalls}{' · **paused**' if st.paused else ''}"
+            f"{' · **autopilot**' if v.autopilot else ''}{err}"
         )
 
     def _countdown(self, v: WorldView) -> None:
