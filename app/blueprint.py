@@ -16,8 +16,9 @@ from __future__ import annotations
 import rerun as rr
 import rerun.blueprint as rrb
 
+from app.schema import TIMELINE
+
 WINDOW_S = 5.0  # live plots show the last 5 s of sim time
-TIMELINE = "sim_time"
 
 _X = rr.SeriesLines.from_fields(visible_series=[True, False])
 _Y = rr.SeriesLines.from_fields(visible_series=[False, True])

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:  # rerun is imported when reviewing, not when the CLI parses arguments
     import rerun as rr
 
-    from app.telemetry import ViewerProcess
+    from app.viewer import ViewerProcess
 
 EXIT_BAD_INPUT = 2  # exit code for a missing or unreadable recording
 
@@ -54,7 +54,7 @@ def check_recording(path: str | Path) -> tuple[list[str], bool]:
 
 
 def _has_tau(reader: rr.chunk.RrdReader) -> bool:
-    from app.telemetry import TAU
+    from app.schema import TAU
 
     try:
         return f"/{TAU}" in set(reader.store().schema().entity_paths())
@@ -83,7 +83,7 @@ def start_review(
     Returns (viewer process, web address or None, the temporary folder holding
     the layout; keep it until the viewer has read it). Raises ReviewError.
     """
-    from app.telemetry import ViewerProcess, free_port, has_display, start_web_viewer
+    from app.viewer import ViewerProcess, free_port, has_display, start_web_viewer
 
     app_ids, has_tau = check_recording(path)
     tmp = tempfile.TemporaryDirectory(prefix="haptic-guide-review-")

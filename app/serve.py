@@ -233,14 +233,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def attach_telemetry(server: DemoServer, args: argparse.Namespace) -> Callable[[], None] | None:
-    """--record / --rerun: one rerun Telemetry per tab (`app.telemetry.attach_to_server`).
+    """--record / --rerun: one rerun Telemetry per tab (`app.telemetry_feed.attach_to_server`).
 
     Adds to `server.session_hooks` / `server.close_hooks`; returns a function
     that flushes and closes every recording, or None when neither flag is given.
     """
     if not getattr(args, "record", None) and getattr(args, "rerun", "off") in (None, "off"):
         return None
-    from app.telemetry import attach_to_server  # rerun is imported only when asked for
+    from app.telemetry_feed import attach_to_server  # rerun is imported only when asked for
 
     return attach_to_server(server, args)
 

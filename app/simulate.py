@@ -46,6 +46,6 @@ def run(args) -> int:
 def _recorder(args, world):
     if args.record is None:
         return None
-    from app.telemetry import recorder_for_world
+    from app.telemetry_feed import recorder_for_world
 
     return recorder_for_world(world, path=args.record, scene=f"experiment {args.experiment}")

@@ -9,15 +9,8 @@ import numpy as np
 import pytest
 import rerun as rr
 
-from app.telemetry import (
-    SATURATED,
-    SCHEMA_ENTITIES,
-    SIGNALS,
-    TAU,
-    TIMELINE,
-    Telemetry,
-    sim_time_ns,
-)
+from app.schema import SATURATED, SCHEMA_ENTITIES, SIGNALS, TAU, TIMELINE, sim_time_ns
+from app.telemetry import Telemetry
 from scenes.sample import FIELDS, Sample, samples_to_array
 
 T = 1.0 / 1600.0

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.telemetry import SATURATED, SIGNALS
+from app.schema import SATURATED, SIGNALS
 from tests.app.test_telemetry import read_back, series
 
 CHROMIUM = "/usr/bin/chromium"

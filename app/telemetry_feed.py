@@ -1,0 +1,191 @@
+"""Telemetry glue to sessions, worlds and the server: what to record and when.
+
+`settings_of` turns a world into the settings logged under `session`;
+`recorder_for_world` makes a `Telemetry` for a world; a `WorldFeed` is the
+session listener that forwards samples, setting changes and trials;
+`record_session` records a running session from now on (a Record toggle);
+`attach_to_server` gives every browser tab of `serve --record / --rerun` its own
+recording.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import os
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from app.telemetry import Telemetry
+from scenes.sample import Sample
+
+log = logging.getLogger(__name__)
+
+
+def settings_of(world: object, scene: str = "") -> dict[str, object]:
+    """The session settings of a `scenes.world.World` as logged under `session`:
+    device, controller, K, B, H, F or F_tau, T, scene, setting (name)."""
+    setting = world.setting
+    d = setting.as_dict()
+    out: dict[str, object] = {
+        "device": world.device.name,
+        "setting": d.pop("name"),
+        "controller": d.pop("controller"),
+    }
+    limit = "F_tau" if out["controller"] == "tl_psmc" else "F"
+    for key in ("K", "B", "H", limit, "T"):
+        out[key] = float(d[key])
+    out["task"] = getattr(world.task, "kind", "")
+    out["scene"] = scene
+    return out
+
+
+def recorder_for_world(
+    world: object, path: str | os.PathLike[str] | None = None, scene: str = "", **kw: object
+) -> Telemetry:
+    """A Telemetry for a world's session (its settings logged), recording to path.
+
+    Keyword arguments go to `Telemetry` (live=..., flush_interval_s=...)."""
+    device = world.device.name
+    return Telemetry(record=path, settings=settings_of(world, scene), has_tau=device == "A", **kw)
+
+
+class WorldFeed:
+    """A session listener: `session.add_listener(WorldFeed(tel, get_world, scene))`.
+
+    Called on the session thread with each batch of samples, it forwards them
+    and, by looking at the world (safe there: that thread owns it), logs
+    setting changes (at the batch's first sample) and trial starts and ends.
+    """
+
+    def __init__(self, telemetry: Telemetry, get_world, scene: str = "") -> None:
+        self.telemetry = telemetry
+        self.get_world = get_world
+        self.scene = scene
+        self._world = None
+        self._setting = None
+        self._results = None  # (task, number of results seen)
+        self._running = False
+
+    def __call__(self, samples: list[Sample]) -> None:
+        if not samples:
+            return
+        tel, world = self.telemetry, self.get_world()
+        if world is not self._world:
+            if self._world is not None:
+                tel.rebase(samples[0].t)  # a new world restarts its clock: keep time going
+            self._world = world
+        if world.setting is not self._setting:
+            self._setting = world.setting
+            tel.log_settings(settings_of(world, self.scene), t=samples[0].t)
+        tel.extend(samples)
+        task = world.task
+        results = task.results
+        if self._results is None or self._results[0] is not task:
+            self._results, self._running = (task, len(results)), False
+        running = task.phase == task.running_phase and task.kind != "free"
+        if running and not self._running:
+            info = {"kind": task.kind, "setting": task.label}
+            if getattr(task, "target", None) is not None:
+                info["target"] = task.target
+            tel.trial_start(task.t_beep, **info)
+        new = results[self._results[1] :]
+        for result in new:
+            tel.log_trial(result)
+        if self._running and not running and not new:
+            tel.trial_abort(samples[-1].t)  # reset or scene change mid-trial
+        self._results = (task, len(results))
+        self._running = running
+
+
+def recording_path(folder: str | os.PathLike[str], label: str = "session") -> Path:
+    """A new timestamped `.rrd` path in folder: `<label>-YYYYmmdd-HHMMSS[-n].rrd`."""
+    folder = Path(folder)
+    stem = f"{label}-{time.strftime('%Y%m%d-%H%M%S')}"
+    path, n = folder / f"{stem}.rrd", 1
+    while path.exists():
+        n += 1
+        path = folder / f"{stem}-{n}.rrd"
+    return path
+
+
+def record_session(
+    session: object, path: str | os.PathLike[str], *, scene: str = "", **kw: object
+) -> Callable[[], Path]:
+    """Start recording a (running) `app.session.Session` to path now, e.g. from a
+    Record toggle; returns `stop()`, which detaches, closes the file and returns
+    its path. Keyword arguments go to `Telemetry` (live=..., plots=...)."""
+    settings, device = session.call(lambda w: (settings_of(w, scene), w.device.name))
+    kw.setdefault("flush_interval_s", 0.15)
+    tel = Telemetry(record=path, settings=settings, has_tau=device == "A", **kw)
+    feed = WorldFeed(tel, lambda: session.world, scene=scene)
+    session.add_listener(feed)
+
+    def stop() -> Path:
+        session.remove_listener(feed)
+        tel.close()
+        return Path(path)
+
+    return stop
+
+
+def attach_to_server(
+    server: object, args: object, *, flush_interval_s: float = 0.15
+) -> Callable[[], None] | None:
+    """`serve --record PATH.rrd --rerun web|spawn|off`: one Telemetry per browser tab.
+
+    Adds a session hook (a `WorldFeed` listener on the tab's session) and a close
+    hook (closes that tab's Telemetry) to the `app.serve.DemoServer`. The first
+    tab records to PATH.rrd, later tabs to PATH-2.rrd, PATH-3.rrd, ... The tab
+    gets `tab.telemetry` (and `tab.rerun_url`, the web viewer link, with
+    --rerun web). Returns a function that closes every recording (for Ctrl-C /
+    SIGTERM), or None when neither option is given.
+    """
+    record = getattr(args, "record", None)
+    live = {"web": "web", "spawn": "spawn", "off": "off"}[getattr(args, "rerun", "off") or "off"]
+    if record is None and live == "off":
+        return None
+    base = Path(record) if record is not None else None
+    lock = threading.Lock()
+    open_: dict[int, Telemetry] = {}
+    counter = itertools.count(1)
+
+    def on_session(tab: object) -> None:
+        with lock:
+            n = next(counter)
+        path = None
+        if base is not None:
+            path = base if n == 1 else base.with_name(f"{base.stem}-{n}{base.suffix}")
+        session = tab.session
+        world = session.world
+        scene = f"{getattr(server, 'device', '')}/{getattr(server, 'task', '')}"
+        tel = recorder_for_world(
+            world, path=path, scene=scene, live=live, flush_interval_s=flush_interval_s
+        )
+        session.add_listener(WorldFeed(tel, lambda: session.world, scene=scene))
+        tab.telemetry = tel
+        tab.rerun_url = tel.viewer_url
+        with lock:
+            open_[id(tab)] = tel
+        where = ", ".join(x for x in (str(path) if path else "", tel.viewer_url or "") if x)
+        log.info("tab %s: telemetry %s", getattr(tab.client, "client_id", "?"), where)
+
+    def on_close(tab: object) -> None:
+        with lock:
+            tel = open_.pop(id(tab), None)
+        if tel is not None:
+            tel.close()
+
+    server.session_hooks.append(on_session)
+    server.close_hooks.append(on_close)
+
+    def close_all() -> None:
+        with lock:
+            tels = list(open_.values())
+            open_.clear()
+        for tel in tels:
+            tel.close()
+
+    return close_all

@@ -1,0 +1,144 @@
+"""rerun viewer processes: the web and native viewers of the installed wheel.
+
+The viewers are the `rerun` executable of the rerun-sdk wheel run with
+`--bind 127.0.0.1` (or the host asked for): the in-process `rr.serve_web_viewer`
+of rerun 0.41 always binds 0.0.0.0. One web viewer per process and address is
+shared by every session (`shared_web_viewer`), each linking to it with its own
+gRPC stream; it is stopped when the process exits.
+"""
+
+from __future__ import annotations
+
+import atexit
+import logging
+import os
+import shutil
+import socket
+import subprocess
+import threading
+import urllib.parse
+from pathlib import Path
+
+log = logging.getLogger(__name__)
+
+DEFAULT_VIEWER_MEMORY_LIMIT = "1GiB"  # native viewer's own store limit (spawn mode)
+
+
+def url_host(host: str) -> str:
+    """host as it stands in a URL (IPv6 addresses in brackets)."""
+    return f"[{host}]" if ":" in host else host
+
+
+def free_port(host: str = "127.0.0.1") -> int:
+    """A TCP port that is free on host right now (the OS picks it)."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        s.bind((host, 0))
+        return int(s.getsockname()[1])
+
+
+def rerun_executable() -> str:
+    """The `rerun` executable of the installed rerun-sdk wheel."""
+    try:
+        import rerun_cli
+
+        exe = Path(rerun_cli.__file__).parent / "rerun"
+        if exe.is_file():
+            return str(exe)
+    except ImportError:
+        pass
+    found = shutil.which("rerun")
+    if found is None:
+        raise RuntimeError("the rerun executable was not found (is rerun-sdk installed?)")
+    return found
+
+
+def has_display() -> bool:
+    """True when a native window can open (X11 or Wayland)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+class ViewerProcess:
+    """A `rerun` viewer subprocess (web or native) that this process started."""
+
+    def __init__(self, args: list[str], *, url: str | None = None, quiet: bool = True) -> None:
+        env = {**os.environ, "BROWSER": "true"}  # never open a browser tab by itself
+        out = subprocess.DEVNULL if quiet else None
+        self.args = args
+        self.url = url
+        self.proc = subprocess.Popen(
+            [rerun_executable(), *args], stdout=out, stderr=out, env=env, stdin=subprocess.DEVNULL
+        )
+
+    def url_for(self, grpc_uri: str | None) -> str:
+        """This web viewer's address, opening the given gRPC stream."""
+        if grpc_uri is None or self.url is None:
+            return self.url or ""
+        return f"{self.url}/?url={urllib.parse.quote(grpc_uri, safe='')}"
+
+    def running(self) -> bool:
+        return self.proc.poll() is None
+
+    def wait(self) -> int:
+        return self.proc.wait()
+
+    def stop(self, timeout: float = 5.0) -> None:
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+
+
+def start_web_viewer(
+    *,
+    host: str = "127.0.0.1",
+    web_port: int = 0,
+    extra: list[str] | None = None,
+    quiet: bool = True,
+) -> ViewerProcess:
+    """rerun's web viewer (from the wheel) over HTTP on host:web_port."""
+    port = web_port or free_port(host)
+    args = ["--web-viewer", "--bind", host, "--web-viewer-port", str(port), *(extra or [])]
+    return ViewerProcess(args, url=f"http://{url_host(host)}:{port}", quiet=quiet)
+
+
+def start_native_viewer(
+    grpc_uri: str | None, *, memory_limit: str = DEFAULT_VIEWER_MEMORY_LIMIT
+) -> ViewerProcess | None:
+    """A native viewer window reading the given gRPC stream; None (and a warning
+    naming the stream to connect to) when there is no display."""
+    if not has_display():
+        log.warning("no display (DISPLAY / WAYLAND_DISPLAY unset): not opening a rerun viewer; "
+                    "connect one with: rerun %s", grpc_uri)  # fmt: skip
+        return None
+    args = ["--bind", "127.0.0.1", "--memory-limit", memory_limit]
+    return ViewerProcess([*args, *([grpc_uri] if grpc_uri else [])])
+
+
+_shared: dict[tuple[str, int], ViewerProcess] = {}
+_shared_lock = threading.Lock()
+
+
+def shared_web_viewer(*, host: str = "127.0.0.1", web_port: int = 0) -> ViewerProcess:
+    """One web viewer per process and address: every session links to it with its own
+    `?url=` (its gRPC stream). Stopped when the process exits."""
+    with _shared_lock:
+        key = (host, web_port)
+        viewer = _shared.get(key)
+        if viewer is None or not viewer.running():
+            viewer = start_web_viewer(host=host, web_port=web_port)
+            _shared[key] = viewer
+        return viewer
+
+
+@atexit.register
+def stop_shared_web_viewers() -> None:
+    """Stop the web viewers started by `shared_web_viewer` (also done at exit)."""
+    with _shared_lock:
+        viewers = list(_shared.values())
+        _shared.clear()
+    for viewer in viewers:
+        viewer.stop()
