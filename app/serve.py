@@ -27,6 +27,8 @@ import warnings
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
+from app.paths import rrd_output
+
 if TYPE_CHECKING:  # viser is imported when serving, not when the CLI parses arguments
     import viser
 
@@ -212,7 +214,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         description="Serve the web demonstrator: drag the guided tool, feel PSMC.",
     )
     p.add_argument("--host", default="127.0.0.1", help="bind address (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=8080, help="port (default 8080)")
+    p.add_argument("--port", type=_port, default=8080, help="port 1-65535 (default 8080)")
     p.add_argument(
         "--scene",
         default=DEFAULT_SCENE,
@@ -221,7 +223,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "or an experiment I-IV (default positioning)",
     )
     p.add_argument("--setting", default="C2", help="starting setting C0-C5 or PD (default C2)")
-    p.add_argument("--record", default=None, metavar="PATH.rrd", help="record to one .rrd")
+    p.add_argument(
+        "--record", type=rrd_output, default=None, metavar="PATH.rrd", help="record to one .rrd"
+    )
     p.add_argument(
         "--rerun",
         default="off",
@@ -230,6 +234,17 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.set_defaults(func=run)
     return p
+
+
+def _port(text: str) -> int:
+    """argparse type: a TCP port number 1-65535."""
+    try:
+        port = int(text)
+    except ValueError:
+        port = -1
+    if not 1 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"must be a whole number 1-65535, got {text!r}")
+    return port
 
 
 def attach_telemetry(server: DemoServer, args: argparse.Namespace) -> Callable[[], None] | None:

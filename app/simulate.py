@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from app.paths import rrd_output
 from scenes.presets import EXPERIMENTS, SETTING_NAMES
 
 
@@ -14,7 +15,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--target", type=int, default=None, help="target index 0-2 (positioning)")
     p.add_argument("--trials", type=int, default=1, help="number of trials (default 1)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--record", metavar="PATH.rrd", default=None, help="write the run to .rrd")
+    p.add_argument(
+        "--record", type=rrd_output, metavar="PATH.rrd", default=None, help="write the run to .rrd"
+    )
     return p
 
 

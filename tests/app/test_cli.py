@@ -48,3 +48,25 @@ def test_bench_json_is_one_object_of_numbers():
         "world_step_point_tool_psmc_us",
     } <= set(out)
     assert all(isinstance(v, (int, float)) and v > 0 for v in out.values())
+
+
+def test_bad_paths_and_ports_are_refused_before_anything_starts(tmp_path):
+    r = _run("serve", "--port", "99999")
+    assert r.returncode == 2 and "--port: must be a whole number 1-65535" in r.stderr
+    r = _run("serve", "--record", str(tmp_path / "missing" / "x.rrd"))
+    assert r.returncode == 2 and "does not exist" in r.stderr
+    r = _run("simulate", "--record", str(tmp_path / "x.txt"))
+    assert r.returncode == 2 and "must end in .rrd" in r.stderr
+    assert not list(tmp_path.iterdir())  # nothing written
+
+
+def test_simulate_record_writes_a_readable_file(tmp_path):
+    import rerun as rr
+
+    path = tmp_path / "trial.rrd"
+    r = _run("simulate", "--experiment", "III", "--record", str(path))
+    assert r.returncode == 0, r.stderr
+    entities = set()
+    for chunk in rr.chunk.RrdReader(str(path)).stream():
+        entities.add(str(chunk.entity_path))
+    assert {"/signals/p", "/signals/f", "/session"} <= entities

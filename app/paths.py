@@ -1,0 +1,22 @@
+"""Checks of file paths given on the command line, before anything starts."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+
+def rrd_output(text: str) -> str:
+    """argparse type for an .rrd to write: ends in .rrd, its folder exists and is writable."""
+    path = Path(text).expanduser()
+    if path.suffix != ".rrd":
+        raise argparse.ArgumentTypeError(f"{text!r} must end in .rrd")
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is a folder, not a file")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise argparse.ArgumentTypeError(f"folder {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise argparse.ArgumentTypeError(f"folder {str(folder)!r} is not writable")
+    return str(path)
