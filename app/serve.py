@@ -56,7 +56,8 @@ class TabApp:
         self, client: viser.ClientHandle, device: str, task: str, setting: str, seed: int = 0
     ) -> None:
         from app.session import Session
-        from app.ui import Page, build_world, view_of
+        from app.ui import Page
+        from app.world_view import build_world, view_of
 
         self.client = client
         self.session = Session(
@@ -120,14 +121,8 @@ class DemoServer:
     ) -> None:
         import viser
 
-        from app.ui import (
-            CAMERA_FOV,
-            EXPERIMENT_OF,
-            build_world,
-            camera_height,
-            view_of,
-            workspace_frame,
-        )
+        from app.workspace_view import CAMERA_FOV, camera_height, workspace_frame
+        from app.world_view import EXPERIMENT_OF, build_world, view_of
         from scenes.presets import get_setting
 
         if scene not in SCENES:

@@ -7,12 +7,10 @@ a trial). Nothing here steps the world or touches its pymunk space.
 `Page.refresh(snapshot)` redraws from the latest session snapshot, 30-60
 times a second, inside `client.atomic()`.
 
-The workspace is the paper's screen, to scale in metres on the z = 0 plane,
-camera straight down: centre and target circles, the red desired dot p_d,
-the blue tool dot p. And what the participants could not see: the proxy p_s
-and the virtual coupling (tool to proxy), the robot force f (orange, red
-and labelled when |f| = F) and the human force h (green) as arrows, the hand
-(grey) and its grip line, and a fading trail of the tool.
+The page is the workspace (app/workspace_view.py: the paper's screen seen
+from above, with the forces, proxy and hand drawn) beside the panel, which
+holds the live plots (app/ui_plots.py); what it reads of a world is a
+`WorldView` (app/world_view.py).
 
 Dragging the tool is the human force: on press the hand grabs the tool, the
 pointer (offset so the tool does not jump to it) is the hand target, and the
@@ -28,22 +26,21 @@ from __future__ import annotations
 
 import base64
 import io
-import itertools
 import logging
 import math
 import wave
-import weakref
 from collections.abc import Callable
 from concurrent.futures import Future
-from dataclasses import dataclass
 
 import numpy as np
 import viser
 
-from app.autopilot import carry_over, disengage, engage, engaged
+from app.autopilot import carry_over, disengage, engage
 from app.results import ResultsTable
 from app.session import Session, Snapshot
-from scenes.sample import FIELDS
+from app.ui_plots import LivePlots
+from app.workspace_view import Workspace
+from app.world_view import WorldView, build_world, five_bar_available
 
 log = logging.getLogger(__name__)
 
@@ -77,161 +74,10 @@ CONTROLLERS = {
 PRESETS = ("C0", "C1", "C2", "C3", "C4", "C5", "PD")
 DEVICES = {"B: lightweight stylus": "B", "A: five-bar linkage": "A"}
 TASKS = {"positioning": "positioning", "tracking": "tracking", "free play": "free"}
-# (device, task) -> experiment whose geometry and table are used.
-EXPERIMENT_OF = {
-    ("B", "positioning"): "III",
-    ("B", "tracking"): "IV",
-    ("B", "free"): "III",
-    ("A", "positioning"): "I",
-    ("A", "tracking"): "II",
-    ("A", "free"): "I",
-}
-
-CAMERA_FOV = math.radians(30.0)  # vertical field of view, rad
-MIN_ASPECT = 0.8  # narrowest canvas (width / height) the initial view must fit
-GRAB_RADIUS = 0.012  # grab area around the tool dot, m (the 4 mm dot is too small for a mouse)
 FLOOR_GRAB_RADIUS = 0.03  # a press on empty space this close to the tool grabs it, m
-TARGET_GRAB_RADIUS = 0.025  # free play: the red ring outside the tool's grab area, m
-FORCE_SCALE = 0.03  # arrow length per newton, m/N (the robot's 1 N: 3 cm)
-ARROW_MAX = 0.08  # longest arrow drawn (the hand's force is capped there), m
-ARROW_MIN = 0.004  # shorter arrows are not drawn (their head would dwarf them), m
-TRAIL_SECONDS = 2.0  # fading trail length, s
-TRAIL_STILL = 2e-4  # a trail spanning less than this is not drawn, m
-PLOT_SECONDS = 4.0  # live plot window, s
 PLOT_PERIOD = 0.1  # wall time between plot updates, s
 IDLE_PLOT_PERIOD = 1.0  # the same while nothing moves, s
 STATUS_PERIOD = 0.25  # wall time between status-line updates, s
-BLUE, RED, ORANGE, GREEN = (30, 90, 255), (230, 30, 30), (255, 140, 0), (20, 160, 60)
-GREY, PURPLE, DARK = (120, 120, 120), (150, 60, 200), (60, 60, 60)
-TRAIL_OLD = (215, 225, 255)  # the colour the trail fades to
-
-
-# (title, series) of the force plot: Cartesian limit F, or joint-torque limit F_tau.
-PLOT_F = (
-    "robot force |f| and its limit F",
-    (
-        viser.uplot.Series(label="t (s)"),
-        viser.uplot.Series(label="|f| (N)", stroke="orange", width=2),
-        viser.uplot.Series(label="F (N)", stroke="red", dash=[4, 4]),
-    ),
-)
-PLOT_F_JOINT = (
-    "joint torques max|tau_i| and their limit F_tau",
-    (
-        viser.uplot.Series(label="t (s)"),
-        viser.uplot.Series(label="max|tau_i| (N m)", stroke="orange", width=2),
-        viser.uplot.Series(label="F_tau (N m)", stroke="red", dash=[4, 4]),
-    ),
-)
-
-
-# ----------------------------------------------------------------- the view
-
-
-@dataclass(frozen=True)
-class WorldView:
-    """What the page needs from a world, copied under the session lock."""
-
-    key: int  # the world's serial number: changes when the world is replaced
-    experiment: str
-    device: str
-    task: str  # "positioning", "tracking", "free"
-    phase: str
-    trial_time: float  # s since the start beep (negative in the countdown)
-    countdown: float  # s
-    setting: object  # scenes.presets.Setting
-    hand: object  # scenes.hand.HandState
-    hand_params: object  # scenes.hand.HandParams
-    centre: tuple[float, float]
-    targets: tuple[tuple[float, float], ...]
-    target: int | None
-    tolerance: float
-    target_diameter: float
-    tool_diameter: float
-    curve: np.ndarray | None  # (n, 2) Lissajous points (tracking)
-    segments: tuple  # device links to draw
-    results: tuple  # TrialResult, all of this world
-    autopilot: bool = False  # a virtual participant drives the hand (app/autopilot.py)
-
-
-def view_of(world) -> WorldView:
-    """Extract a `WorldView` (called by `Session.snapshot()` under its lock)."""
-    task = world.task
-    kind = getattr(task, "kind", "free")
-    geo = getattr(task, "geometry", None)
-    if kind == "tracking":
-        target_d = geo.dot_diameter
-        curve = _CURVES.get(task)
-        if curve is None:
-            curve = _CURVES[task] = task.curve(400)
-    else:
-        target_d = getattr(geo, "target_diameter", 0.005)
-        curve = None
-    t_beep = getattr(task, "t_beep", math.inf)
-    return WorldView(
-        key=getattr(world, "serial", id(world)),
-        experiment=getattr(world, "experiment", "III"),
-        device=world.device.name,
-        task=kind,
-        phase=task.phase,
-        trial_time=world.t - t_beep if math.isfinite(t_beep) else -math.inf,
-        countdown=getattr(task, "countdown", 0.0),
-        setting=world.setting,
-        hand=world.hand.state,
-        hand_params=world.hand.params,
-        centre=tuple(task.centre),
-        targets=tuple(getattr(task, "targets", ())),
-        target=getattr(task, "target", None),
-        tolerance=getattr(task, "tolerance", 0.0),
-        target_diameter=target_d,
-        tool_diameter=getattr(geo, "tool_diameter", 0.004),
-        curve=curve,
-        segments=tuple(world.device.segments()),
-        results=tuple(world.results),
-        autopilot=engaged(world),
-    )
-
-
-_CURVES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # task -> its Lissajous
-
-
-def build_world(device: str, task: str, setting: str | object = "C2", seed: int = 0):
-    """A world for the page: the experiment of (device, task), its table's setting."""
-    from scenes.world import make_world
-
-    exp = EXPERIMENT_OF[(device, task)]
-    world = make_world(exp, setting, task, seed)
-    world.experiment = exp
-    world.serial = next(_SERIAL)  # unlike id(), never reused: the page redraws on a change
-    return world
-
-
-_SERIAL = itertools.count(1)
-
-
-def five_bar_available() -> bool:
-    import importlib.util
-
-    return importlib.util.find_spec("scenes.fivebar") is not None
-
-
-def workspace_frame(v: WorldView) -> tuple[tuple[float, float], float]:
-    """Centre (m) and half-size (m) of the area to show for a world."""
-    pts = [v.centre, *v.targets]
-    if v.curve is not None:
-        pts += [tuple(q) for q in np.asarray(v.curve)]
-    xy = np.asarray(pts, float)
-    lo, hi = xy.min(axis=0), xy.max(axis=0)
-    mid = (lo + hi) / 2
-    half_w, half_h = (hi - lo) / 2 + 0.02
-    # Vertical half-size to show, for a canvas as narrow as MIN_ASPECT.
-    extent = max(float(half_h), float(half_w) / MIN_ASPECT, 0.12)
-    return (float(mid[0]), float(mid[1])), extent
-
-
-def camera_height(extent: float) -> float:
-    """Camera height (m) that shows +-extent vertically with CAMERA_FOV."""
-    return extent / math.tan(CAMERA_FOV / 2)
 
 
 # ----------------------------------------------------------------- helpers
@@ -254,52 +100,6 @@ def beep_wav(freq: float = 880.0, seconds: float = 0.12, rate: int = 8000) -> by
 
 _BEEP = base64.b64encode(beep_wav(880.0)).decode()
 _GO = base64.b64encode(beep_wav(1320.0, 0.25)).decode()
-
-
-def _ring(centre, radius: float, z: float, n: int = 48) -> np.ndarray:
-    a = np.linspace(0, 2 * np.pi, n + 1)
-    pts = np.column_stack(
-        (centre[0] + radius * np.cos(a), centre[1] + radius * np.sin(a), np.full(n + 1, z))
-    )
-    return np.stack((pts[:-1], pts[1:]), axis=1)
-
-
-def _grid_lines(half: float) -> tuple[np.ndarray, np.ndarray]:
-    """x = const and y = const lines every 1 cm over [-half, half]; True every 5 cm."""
-    n = round(half / 0.01)
-    k = np.arange(-n, n + 1)
-    c = k * 0.01
-    vert = np.stack(
-        (np.column_stack((c, -half + 0 * c, 0 * c)), np.column_stack((c, half + 0 * c, 0 * c))),
-        axis=1,
-    )
-    horiz = vert[:, :, [1, 0, 2]]
-    major = np.concatenate((k % 5 == 0, k % 5 == 0))
-    return np.concatenate((vert, horiz)).astype(np.float32), major
-
-
-def _grid(half: float) -> np.ndarray:
-    return _grid_lines(half)[0]
-
-
-def GRID_COLORS(half: float) -> np.ndarray:  # noqa: N802 (reads like the constant it is)
-    major = _grid_lines(half)[1]
-    c = np.where(major[:, None], 200, 235).astype(np.uint8)
-    return np.repeat(np.repeat(c[:, None, :], 2, axis=1), 3, axis=2)
-
-
-def _polyline(xy: np.ndarray, z: float) -> np.ndarray:
-    pts = np.column_stack((xy, np.full(len(xy), z)))
-    return np.stack((pts[:-1], pts[1:]), axis=1)
-
-
-def _arrow(start, vec, z: float) -> np.ndarray:
-    n = math.hypot(*vec)
-    k = FORCE_SCALE if n * FORCE_SCALE <= ARROW_MAX else ARROW_MAX / n
-    return np.array(
-        [[[start[0], start[1], z], [start[0] + k * vec[0], start[1] + k * vec[1], z]]],
-        dtype=np.float32,
-    )
 
 
 def _finite(*v: float) -> bool:
@@ -331,15 +131,15 @@ class Page:
         self._target_offset = (0.0, 0.0)
         self._last_plot = -math.inf
         self._last_status = -math.inf
-        self._last_drawn: tuple | None = None
-        self._plot_joint = False
-        self._still = False
         self._beeps_done: set[int] = set()
         self._beep_n = 0
         self._error_shown: str | None = None
         self._closed = False
-        self._camera_pending = None
-        self._build_scene()
+        self.workspace = Workspace(client)
+        self._floor_grab = False
+        self.workspace.n_floor.on_drag(self._on_drag_floor)
+        self.workspace.n_grab.on_drag(self._on_drag)
+        self.workspace.n_pd_grab.on_drag(self._on_drag_target)
         self._build_panel()
 
     # ----------------------------------------------------------- commands
@@ -376,114 +176,7 @@ class Page:
     def _clear_message(self) -> None:
         self.gui_message.visible = False
 
-    # ----------------------------------------------------------- scene
-
-    def _build_scene(self) -> None:
-        sc = self.client.scene
-        sc.configure_environment_map(None)
-        sc.set_up_direction("+z")
-        # Scale: 1 cm grid lines, every 5th darker (plain lines: cheap in software WebGL).
-        self.grid = sc.add_line_segments(
-            "/ws/grid", _grid(0.3), GRID_COLORS(0.3), thickness=1.0, thickness_units="screen"
-        )
-        self.n_centre = sc.add_line_segments(
-            "/ws/centre", _ring((0, 0), 0.0025, 0.0), DARK, thickness=1.5, thickness_units="screen"
-        )
-        self.n_targets = sc.add_line_segments(
-            "/ws/targets", _ring((0, 0), 0.0025, 0.0), DARK, thickness=1.5, thickness_units="screen"
-        )
-        self.n_curve = sc.add_line_segments(
-            "/ws/curve", _ring((0, 0), 0.01, 0.0), RED, thickness=1.5, thickness_units="screen"
-        )
-        self.n_trail = sc.add_line_segments(
-            "/ws/trail",
-            np.zeros((1, 2, 3), np.float32),
-            BLUE,
-            thickness=3.0,
-            thickness_units="screen",
-        )
-        self.n_pd = sc.add_cylinder(
-            "/ws/p_d", radius=0.0025, height=0.0005, color=RED, position=(0, 0, 0.001)
-        )
-        self.n_coupling = sc.add_line_segments(
-            "/ws/coupling",
-            np.zeros((1, 2, 3), np.float32),
-            PURPLE,
-            thickness=2.0,
-            thickness_units="screen",
-        )
-        self.n_proxy = sc.add_line_segments(
-            "/ws/p_s", _ring((0, 0), 0.0015, 0.0), PURPLE, thickness=2.0, thickness_units="screen"
-        )
-        self.n_links = sc.add_line_segments(
-            "/ws/links", np.zeros((1, 2, 3), np.float32), GREY, thickness=0.006, visible=False
-        )
-        self.n_tool = sc.add_cylinder(
-            "/ws/tool", radius=0.002, height=0.0005, color=BLUE, position=(0, 0, 0.002)
-        )
-        self.n_grab = sc.add_cylinder(
-            "/ws/tool_grab",
-            radius=GRAB_RADIUS,
-            height=0.0002,
-            color=BLUE,
-            opacity=0.12,
-            position=(0, 0, 0.0015),
-            cast_shadow=False,
-            receive_shadow=False,
-        )
-        self.n_hand = sc.add_cylinder(
-            "/ws/hand", radius=0.003, height=0.0003, color=GREY, opacity=0.6, visible=False
-        )
-        self.n_grip = sc.add_line_segments(
-            "/ws/grip",
-            np.zeros((1, 2, 3), np.float32),
-            GREY,
-            thickness=1.0,
-            thickness_units="screen",
-            visible=False,
-        )
-        arrow = {"shaft_radius": 0.0012, "head_radius": 0.0035, "head_length": 0.007}
-        self.n_f = sc.add_arrows("/ws/f", np.zeros((1, 2, 3)) + 1e-4, ORANGE, **arrow)
-        self.n_h = sc.add_arrows("/ws/h", np.zeros((1, 2, 3)) + 1e-4, GREEN, **arrow)
-        self.n_sat = sc.add_label(
-            "/ws/saturated", "|f| = F (saturated)", anchor="bottom-center", visible=False
-        )
-        self.n_countdown = sc.add_label(
-            "/ws/countdown",
-            "",
-            position=(0.0, 0.13, 0.01),
-            font_screen_scale=2.0,
-            anchor="center-center",
-        )
-        self.n_pd_grab = sc.add_cylinder(  # free play: a ring around the tool's grab area
-            "/ws/p_d_grab",
-            radius=TARGET_GRAB_RADIUS,
-            height=0.0002,
-            color=RED,
-            opacity=0.08,
-            position=(0, 0, 0.0008),
-            cast_shadow=False,
-            receive_shadow=False,
-            visible=False,
-        )
-        # Under everything: a transparent floor that takes left-drags on empty
-        # space, so they do not orbit the camera off the top-down view (wheel
-        # zooms, right-drag pans, "Reset View" returns). A press near the tool
-        # grabs it, as on the tool.
-        self.n_floor = sc.add_cylinder(
-            "/ws/floor",
-            radius=2.0,
-            height=0.0001,
-            color=(255, 255, 255),
-            opacity=0.0,
-            position=(0, 0, -0.003),
-            cast_shadow=False,
-            receive_shadow=False,
-        )
-        self._floor_grab = False
-        self.n_floor.on_drag(self._on_drag_floor)
-        self.n_grab.on_drag(self._on_drag)
-        self.n_pd_grab.on_drag(self._on_drag_target)
+    # ----------------------------------------------------------- drags (thin)
 
     async def _on_drag(self, event) -> None:
         """Pointer -> hand target. Async keeps start / update / end in order."""
@@ -527,56 +220,11 @@ class Page:
         tx, ty = x + self._target_offset[0], y + self._target_offset[1]
         self._do(lambda w: w.task.set_target(tx, ty), "target: ")
 
-    def _draw_geometry(self, v: WorldView, first: bool) -> None:
-        """Static parts: circles, curve, camera, task and device choice. On every new world."""
-        self._last_drawn = None
+    def _new_world(self, v: WorldView, first: bool) -> None:
+        """A new world: its geometry, and its task and device in the panel."""
         self.gui_task.value = {k: n for n, k in TASKS.items()}[v.task]
         self.gui_device.value = {k: n for n, k in DEVICES.items()}[v.device]
-        z = 0.0
-        self.n_centre.points = _ring(v.centre, max(v.target_diameter / 2, 0.002), z)
-        self.n_centre.visible = v.task == "positioning"
-        if v.task == "positioning" and v.targets:
-            rings = [_ring(t, v.target_diameter / 2, z) for t in v.targets]
-            rings += [_ring(t, v.tolerance, z, 24) for t in v.targets]
-            self.n_targets.points = np.concatenate(rings)
-            self.n_targets.visible = True
-        else:
-            self.n_targets.visible = False
-        if v.curve is not None:
-            self.n_curve.points = _polyline(np.asarray(v.curve), -0.0005)
-            self.n_curve.visible = True
-        else:
-            self.n_curve.visible = False
-        self.n_pd.radius = v.target_diameter / 2 * (0.999 if v.task != "positioning" else 0.9)
-        self.n_tool.radius = v.tool_diameter / 2
-        self.n_links.visible = bool(v.segments)
-        (cx, cy), extent = workspace_frame(v)
-        half = math.ceil(2 * extent / 0.05) * 0.05
-        self.grid.points = _grid(half)
-        self.grid.colors = GRID_COLORS(half)
-        self.grid.position = (round(cx / 0.05) * 0.05, round(cy / 0.05) * 0.05, -0.002)
-        self.n_countdown.position = (cx, cy + extent - 0.015, 0.01)
-        if first:  # the server's initial camera already shows the first world
-            return
-        self._set_camera((cx, cy), extent)
-
-    def _set_camera(self, centre, extent: float) -> None:
-        self._camera_pending = (centre, extent)
-        self._apply_camera()
-
-    def _apply_camera(self) -> None:
-        """Look straight down on the workspace (once the client has sent its camera)."""
-        if self._camera_pending is None:
-            return
-        (cx, cy), extent = self._camera_pending
-        cam = self.client.camera
-        if cam._state.update_timestamp == 0.0:
-            return  # no camera state from the browser yet: try again next frame
-        cam.fov = CAMERA_FOV
-        cam.up_direction = (0.0, 1.0, 0.0)
-        cam.position = (cx, cy, camera_height(extent))  # moves look_at along
-        cam.look_at = (cx, cy, 0.0)
-        self._camera_pending = None
+        self.workspace.draw_geometry(v, first)
 
     # ----------------------------------------------------------- panel
 
@@ -631,25 +279,7 @@ class Page:
         self.gui_controller.on_update(self._on_controller)
 
         with gui.add_folder("Live plots"):
-            empty = (np.zeros(2), np.zeros(2), np.zeros(2))
-            self.gui_plot_f = gui.add_uplot(
-                empty,
-                PLOT_F[1],
-                title=PLOT_F[0],
-                scales={"x": {"time": False}},
-                aspect=2.0,
-            )
-            self.gui_plot_e = gui.add_uplot(
-                empty,
-                (
-                    viser.uplot.Series(label="t (s)"),
-                    viser.uplot.Series(label="|e| (mm)", stroke="purple", width=2),
-                    viser.uplot.Series(label="F/K (mm)", stroke="red", dash=[4, 4]),
-                ),
-                title="proxy displacement |e| and F/K",
-                scales={"x": {"time": False}},
-                aspect=2.0,
-            )
+            self.plots = LivePlots(gui)
 
         with gui.add_folder("Results"):
             self.gui_results = gui.add_markdown(self.results.markdown())
@@ -775,27 +405,28 @@ class Page:
             return
         with self.client.atomic():
             if v.key != self._world_key:
-                self._draw_geometry(v, first=self._world_key is None)
+                self._new_world(v, first=self._world_key is None)
                 self._world_key = v.key
                 self._beeps_done.clear()
-            self._apply_camera()
+            self.workspace.apply_camera()
             self._sync_panel(v)
             self._collect_results(v)
-            self._draw_state(snap, v)
+            ws = self.workspace
+            ws.draw_state(snap, v, forces=self.gui_forces.value, trail=self.gui_trail.value)
             if wall - self._last_status >= STATUS_PERIOD:
                 self._last_status = wall
                 self._draw_status(snap, v)
             self._countdown(v)
-            if wall - self._last_plot >= (IDLE_PLOT_PERIOD if self._still else PLOT_PERIOD):
+            if wall - self._last_plot >= (IDLE_PLOT_PERIOD if ws.still else PLOT_PERIOD):
                 self._last_plot = wall
-                self._draw_plots(snap)
+                self.plots.draw(snap, self._synced_setting)
         self.client.flush()  # send now, not at the next 1/60 s message window
 
     def _sync_panel(self, v: WorldView) -> None:
         s = v.setting
         if s != self._synced_setting:
             self._synced_setting = s
-            self._last_drawn = None  # redraw the state (proxy shown or not, ...)
+            self.workspace.redraw()  # the proxy shown or not, ...
             for name, h in self.gui_params.items():
                 h.value = float(getattr(s, name))
             for name, h in self.gui_log.items():
@@ -836,74 +467,6 @@ class Page:
             self._seen_results[v.key] = len(v.results)
             self.gui_results.content = self.results.markdown()
 
-    def _draw_state(self, snap: Snapshot, v: WorldView) -> None:
-        s = snap.sample
-        if s is None:
-            return
-        show = self.gui_forces.value
-        hs = v.hand
-        drawn = (*s[1:13], s.saturated, hs.gripping, hs.x, hs.y, show, self.gui_trail.value)
-        last = self._last_drawn
-        self._still = (
-            last is not None
-            and not self.n_trail.visible  # a fading trail still changes
-            and max(abs(a - b) for a, b in zip(drawn, last, strict=True)) < 1e-7
-        )
-        if self._still:
-            return  # nothing moved: no messages (an idle tab costs next to nothing)
-        self._last_drawn = drawn
-        z = 0.002
-        self.n_tool.position = (s.px, s.py, z)
-        self.n_grab.position = (s.px, s.py, 0.0015)
-        self.n_pd.position = (s.pdx, s.pdy, 0.001)
-        self.n_pd_grab.position = (s.pdx, s.pdy, 0.0008)
-        self.n_pd_grab.visible = v.task == "free"
-        self.n_proxy.position = (s.psx, s.psy, 0.0025)
-        self.n_proxy.visible = show and v.setting.controller != "none"
-        self.n_coupling.points = np.array(
-            [[[s.px, s.py, 0.0025], [s.psx, s.psy, 0.0025]]], np.float32
-        )
-        self.n_coupling.visible = self.n_proxy.visible
-        fmag, hmag = math.hypot(s.fx, s.fy), math.hypot(s.hx, s.hy)
-        self.n_f.visible = show and fmag * FORCE_SCALE > ARROW_MIN
-        if self.n_f.visible:
-            self.n_f.points = _arrow(s.p, s.f, 0.003)
-            self.n_f.colors = np.array([RED if s.saturated else ORANGE], np.uint8)
-        self.n_h.visible = show and hmag * FORCE_SCALE > ARROW_MIN
-        if self.n_h.visible:
-            self.n_h.points = _arrow(s.p, s.h, 0.0032)
-        self.n_sat.visible = bool(s.saturated) and show
-        self.n_sat.position = (s.px, s.py + 0.01, 0.004)
-        hs = v.hand
-        grip = bool(hs.gripping) and show
-        self.n_hand.visible = self.n_grip.visible = grip
-        if grip:
-            self.n_hand.position = (hs.x, hs.y, 0.0005)
-            self.n_grip.points = np.array(
-                [[[hs.x, hs.y, 0.0005], [s.px, s.py, 0.0005]]], np.float32
-            )
-        if v.segments:
-            seg = np.array([[[a[0], a[1], 0.0], [b[0], b[1], 0.0]] for a, b in v.segments])
-            self.n_links.points = seg.astype(np.float32)
-        self._draw_trail(snap)
-
-    def _draw_trail(self, snap: Snapshot) -> None:
-        h = snap.history
-        ix, iy = FIELDS.index("px"), FIELDS.index("py")
-        keep = h[h[:, 0] >= h[-1, 0] - TRAIL_SECONDS] if len(h) else h
-        moving = len(keep) >= 2 and (
-            np.ptp(keep[:, ix]) > TRAIL_STILL or np.ptp(keep[:, iy]) > TRAIL_STILL
-        )
-        self.n_trail.visible = bool(self.gui_trail.value and moving)
-        if not self.n_trail.visible:
-            return  # a tool at rest has no trail to draw (and costs no messages)
-        pts = _polyline(keep[:, (ix, iy)], 0.0008).astype(np.float32)
-        age = (keep[-1, 0] - keep[:, 0]) / TRAIL_SECONDS  # 0 newest .. 1 oldest
-        a = np.clip(np.stack((age[:-1], age[1:]), axis=1), 0, 1)[..., None]
-        colors = (np.array(BLUE) * (1 - a) + np.array(TRAIL_OLD) * a).astype(np.uint8)
-        self.n_trail.points = pts
-        self.n_trail.colors = colors
-
     def _draw_status(self, snap: Snapshot, v: WorldView) -> None:
         st = snap.stats
         phase = v.phase
@@ -933,35 +496,10 @@ class Page:
                 self._beep(_GO)
         elif v.phase == "idle":
             self._beeps_done.clear()
-        self.n_countdown.text = text
-        self.n_countdown.visible = bool(text)
+        self.workspace.show_countdown(text)
 
     def _beep(self, b64: str) -> None:
         self._beep_n += 1
         self.gui_audio.content = (
             f'<audio autoplay data-n="{self._beep_n}" src="data:audio/wav;base64,{b64}"></audio>'
         )
-
-    def _draw_plots(self, snap: Snapshot) -> None:
-        h = snap.history
-        if len(h) < 2:
-            return
-        keep = h[h[:, 0] >= h[-1, 0] - PLOT_SECONDS]
-        t = keep[:, 0]
-        f = np.hypot(keep[:, FIELDS.index("fx")], keep[:, FIELDS.index("fy")])
-        e = np.hypot(keep[:, FIELDS.index("ex")], keep[:, FIELDS.index("ey")]) * 1e3
-        s = self._synced_setting
-        joint = s is not None and s.controller == "tl_psmc"
-        if joint != self._plot_joint:  # eq. 16 limits the joint torques, not |f|
-            self._plot_joint = joint
-            self.gui_plot_f.title, self.gui_plot_f.series = PLOT_F_JOINT if joint else PLOT_F
-        if joint:
-            tau = np.abs(keep[:, [FIELDS.index("tau1"), FIELDS.index("tau2")]])
-            f = np.nan_to_num(tau.max(axis=1))
-            F = np.full(len(t), s.F_tau)
-            FK = np.full(len(t), np.nan)  # no F/K bound on e under a torque limit
-        else:
-            F = np.full(len(t), s.F if s is not None else np.nan)
-            FK = np.full(len(t), s.F / s.K * 1e3 if s is not None and s.K > 0 else np.nan)
-        self.gui_plot_f.data = (t, f, F)
-        self.gui_plot_e.data = (t, e, FK)

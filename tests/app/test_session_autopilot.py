@@ -8,7 +8,7 @@ import pytest
 
 from app.autopilot import Autopilot, carry_over, disengage, engage, engaged
 from app.session import Session
-from app.ui import build_world, view_of
+from app.world_view import build_world, view_of
 
 
 def _run(session: Session, t0: float, seconds: float, dt: float = 0.05) -> list:

@@ -20,7 +20,9 @@ import pytest
 
 from app.results import ResultsTable
 from app.serve import SCENES, DemoServer, add_parser
-from app.ui import EXPERIMENT_OF, beep_wav, build_world, view_of, workspace_frame
+from app.ui import beep_wav
+from app.workspace_view import workspace_frame
+from app.world_view import EXPERIMENT_OF, build_world, view_of
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 

@@ -88,7 +88,7 @@ def test_switch_to_the_five_bar_and_back(browser, demo):
     v = view(tab)
     assert v.experiment == "I" and v.setting.controller == "tl_psmc" and v.segments
     page.get_by_text("F_tau (N m)", exact=False).first.wait_for(timeout=10_000)
-    wait_for(lambda: tab.page._plot_joint, 5, "the torque plot")  # max|tau_i| vs F_tau
+    wait_for(lambda: tab.page.plots.joint, 5, "the torque plot")  # max|tau_i| vs F_tau
     t0 = tab.session.stats.sim_time
     time.sleep(0.5)
     st = tab.session.stats
