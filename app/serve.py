@@ -223,9 +223,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--rerun",
-        default="off",
+        default="web",
         choices=("web", "spawn", "off"),
-        help="live rerun viewer (default off)",
+        help="live rerun plots: web viewer on 127.0.0.1 linked from the page (default), "
+        "native viewer (spawn), or off",
     )
     p.set_defaults(func=run)
     return p

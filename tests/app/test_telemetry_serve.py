@@ -73,8 +73,6 @@ def test_serve_record_survives_sigint_with_a_complete_file(tmp_path: Path) -> No
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    if not path.exists() and "not wired yet" in out:
-        pytest.skip("serve --record is not wired to app.telemetry yet")
     assert proc.returncode == 0, out
     rows = read_back(path)  # readable to the end: the file was closed cleanly
     ns, p = series(rows["signals/p"])

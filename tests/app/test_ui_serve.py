@@ -43,7 +43,7 @@ def test_parser_defaults_follow_contract_2():
         "positioning",
         "C2",
     )
-    assert args.record is None and args.rerun == "off"
+    assert args.record is None and args.rerun == "web"  # live rerun plots by default
     args = parser.parse_args(["serve", "--scene", "tracking", "--setting", "C3", "--port", "9"])
     assert (args.scene, args.setting, args.port) == ("tracking", "C3", 9)
 
