@@ -105,10 +105,7 @@ def test_recordings_of_the_same_seed_are_identical(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("experiment", ["I", "II"])
 def test_a_linkage_run_records_joint_torques(tmp_path: Path, experiment: str) -> None:
-    try:
-        world = make_world(experiment=experiment, setting="C2", seed=0, driver=ScriptedHand())
-    except ModuleNotFoundError as exc:  # the five-bar is not built yet
-        pytest.skip(f"device A not available: {exc}")
+    world = make_world(experiment=experiment, setting="C2", seed=0, driver=ScriptedHand())
     path = tmp_path / "linkage.rrd"
     tel = recorder_for_world(world, path=path)
     try:
