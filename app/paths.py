@@ -20,3 +20,23 @@ def rrd_output(text: str) -> str:
     if not os.access(folder, os.W_OK):
         raise argparse.ArgumentTypeError(f"folder {str(folder)!r} is not writable")
     return str(path)
+
+
+def recordings_dir(text: str) -> str:
+    """argparse type for a folder of recordings: an existing writable folder, or a
+    new one whose parent exists (it is created on first use)."""
+    path = Path(text).expanduser()
+    if path.exists():
+        if not path.is_dir():
+            raise argparse.ArgumentTypeError(f"{text!r} exists and is not a folder")
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise argparse.ArgumentTypeError(f"folder {text!r} is not writable")
+        return str(path)
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise argparse.ArgumentTypeError(
+            f"{text!r} does not exist and neither does its parent folder {str(parent)!r}"
+        )
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise argparse.ArgumentTypeError(f"cannot create {text!r}: {str(parent)!r} is not writable")
+    return str(path)

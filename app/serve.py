@@ -2,6 +2,7 @@
 
     haptic-guide serve [--host 127.0.0.1] [--port 8080] [--scene NAME]
                        [--setting C2] [--record PATH.rrd] [--rerun web|spawn|off]
+                       [--recordings DIR]
 
 One viser server; every browser tab is a client with its own `Session` (a
 world stepped in real time on its own thread), its own scene and GUI
@@ -11,13 +12,18 @@ tab's session or page is logged and shown in that tab only.
 
 `session_hooks` are called with every new `TabApp` (and `close_hooks` when it
 goes): the telemetry layer attaches its recorder there (`--record`,
-`--rerun`).
+`--rerun`). The page's Record toggle is each tab's own `app.tab_record.TabRecorder`:
+tab n writes `tabN-YYYYmmdd-HHMMSS.rrd` files to `--recordings DIR` (default
+`recordings/` in the current folder, created on first use); a tab that closes
+closes its file.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import logging
+import os
 import signal
 import sys
 import threading
@@ -25,9 +31,10 @@ import time
 import traceback
 import warnings
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING
 
-from app.paths import rrd_output
+from app.paths import recordings_dir, rrd_output
 
 if TYPE_CHECKING:  # viser is imported when serving, not when the CLI parses arguments
     import viser
@@ -47,15 +54,24 @@ SCENES = {
     "II": ("A", "tracking"),
 }
 DEFAULT_SCENE = "positioning"
+DEFAULT_RECORDINGS = "recordings"  # the Record toggle's folder, under the current directory
 
 
 class TabApp:
     """One browser tab: session thread + page + refresh thread."""
 
     def __init__(
-        self, client: viser.ClientHandle, device: str, task: str, setting: str, seed: int = 0
+        self,
+        client: viser.ClientHandle,
+        device: str,
+        task: str,
+        setting: str,
+        seed: int = 0,
+        recordings: str | os.PathLike[str] | None = DEFAULT_RECORDINGS,
+        number: int = 1,
     ) -> None:
         from app.session import Session
+        from app.tab_record import TabRecorder
         from app.ui import Page
         from app.world_view import build_world, view_of
 
@@ -66,6 +82,17 @@ class TabApp:
             name=f"session-{client.client_id}",
         )
         self.page = Page(client, self.session)
+        self.recorder: TabRecorder | None = None
+        if recordings is not None:
+            self.recorder = TabRecorder(
+                self.session,
+                recordings,
+                f"tab{number}",
+                scene=self._scene,
+                on_status=self.page.show_recording,
+                on_error=self.page.record_failed,
+            )
+            self.page.on_record = self.recorder.want
         self._stop = threading.Event()
         self._thread = threading.Thread(
             target=self._refresh_loop, name=f"refresh-{client.client_id}", daemon=True
@@ -81,8 +108,15 @@ class TabApp:
         self._thread.start()
         return self
 
+    def _scene(self) -> str:
+        """The scene logged with a recording: the tab's device/task as of now."""
+        v = self.session.snapshot().view
+        return f"{v.device}/{v.task}" if v is not None else ""
+
     def close(self) -> None:
         self._stop.set()
+        if self.recorder is not None:
+            self.recorder.close()  # the file is complete before the session stops
         self.page.close()
         self.session.stop()
         if self._thread.is_alive() and self._thread is not threading.current_thread():
@@ -118,6 +152,7 @@ class DemoServer:
         scene: str = DEFAULT_SCENE,
         setting: str = "C2",
         verbose: bool = True,
+        recordings: str | os.PathLike[str] | None = DEFAULT_RECORDINGS,
     ) -> None:
         import viser
 
@@ -130,6 +165,9 @@ class DemoServer:
         self.device, self.task = SCENES[scene]
         get_setting(self.device, setting, EXPERIMENT_OF[(self.device, self.task)])  # validate
         self.setting = setting
+        # The Record toggle's folder (None: no toggle), fixed now against the current folder.
+        self.recordings = Path(recordings).expanduser().absolute() if recordings else None
+        self._tab_numbers = itertools.count(1)
         # The session threads must get the GIL within ~1 ms of waking, also
         # while a page refresh or a viser callback runs (default: 5 ms).
         sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL))
@@ -163,7 +201,14 @@ class DemoServer:
 
     def _connect(self, client: viser.ClientHandle) -> None:
         try:
-            tab = TabApp(client, self.device, self.task, self.setting)
+            tab = TabApp(
+                client,
+                self.device,
+                self.task,
+                self.setting,
+                recordings=self.recordings,
+                number=next(self._tab_numbers),
+            )
             tab.on_error = self.errors.append
             with self._lock:
                 self.tabs[client.client_id] = tab
@@ -222,6 +267,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--record", type=rrd_output, default=None, metavar="PATH.rrd", help="record to one .rrd"
     )
     p.add_argument(
+        "--recordings",
+        type=recordings_dir,
+        default=None,  # DEFAULT_RECORDINGS, checked on first use (serving needs no writable cwd)
+        metavar="DIR",
+        help="folder for the page's Record toggle, one timestamped .rrd per recording "
+        f"(default {DEFAULT_RECORDINGS}/ in the current folder, created on first use)",
+    )
+    p.add_argument(
         "--rerun",
         default="web",
         choices=("web", "spawn", "off"),
@@ -260,7 +313,14 @@ def run(args: argparse.Namespace) -> int:
     """Serve until Ctrl-C or SIGTERM. Returns the exit status."""
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     try:
-        server = DemoServer(args.host, args.port, args.scene, args.setting, verbose=False)
+        server = DemoServer(
+            args.host,
+            args.port,
+            args.scene,
+            args.setting,
+            verbose=False,
+            recordings=getattr(args, "recordings", None) or DEFAULT_RECORDINGS,
+        )
     except (ValueError, OSError) as exc:
         print(f"haptic-guide serve: {exc}")
         return 2

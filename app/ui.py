@@ -20,6 +20,10 @@ hand model (scenes/hand.py) turns it into h; release lets go (h = 0).
 (app/autopilot.py) that also starts trial after trial, for a demonstration
 without dragging; a drag takes over (the autopilot goes off), and a change of
 task or device keeps it on, driving the new world.
+
+"Record (.rrd)" hands this tab's session to its recorder (`Page.on_record`,
+app/tab_record.py, wired by app/serve.py), which writes a new timestamped
+`.rrd` and reports back with `show_recording` / `record_failed`.
 """
 
 from __future__ import annotations
@@ -135,6 +139,7 @@ class Page:
         self._beep_n = 0
         self._error_shown: str | None = None
         self._closed = False
+        self.on_record: Callable[[bool], None] | None = None  # the Record toggle (set by serve)
         self.workspace = Workspace(client)
         self._floor_grab = False
         self.workspace.n_floor.on_drag(self._on_drag_floor)
@@ -172,6 +177,22 @@ class Page:
         """A link at the top of the panel (e.g. to this tab's rerun viewer)."""
         self.gui_link.content = f"[{text}]({url})"
         self.gui_link.visible = True
+
+    def show_recording(self, text: str) -> None:
+        """The line under the Record toggle ("Recording to ...", "Saved ...")."""
+        if self._closed:
+            return
+        self.gui_recording.content = text
+        self.gui_recording.visible = True
+
+    def record_failed(self, message: str) -> None:
+        """Recording could not start (or end): a visible message, the toggle back off."""
+        self.show_error(message)
+        if self._closed:
+            return
+        self.gui_recording.content = f"**Not recording:** {message}"
+        self.gui_recording.visible = True
+        self.gui_record.value = False
 
     def _clear_message(self) -> None:
         self.gui_message.visible = False
@@ -248,10 +269,18 @@ class Page:
             )
             self.gui_task = gui.add_dropdown("Task", tuple(TASKS), initial_value="positioning")
             self.gui_device = gui.add_dropdown("Device", tuple(DEVICES))
+            self.gui_record = gui.add_checkbox(
+                "Record (.rrd)",
+                False,
+                hint="write this tab's session, settings and trials to a new timestamped "
+                ".rrd in the recordings folder (serve --recordings DIR)",
+            )
+            self.gui_recording = gui.add_markdown("", visible=False)
         self.gui_start.on_click(lambda e: self._do(lambda w: w.start_trial(), "start trial: "))
         self.gui_reset.on_click(lambda e: self._reset())
         self.gui_pause.on_update(lambda e: self.session.pause(self.gui_pause.value))
         self.gui_autopilot.on_update(self._on_autopilot)
+        self.gui_record.on_update(self._on_record)
         self.gui_task.on_update(self._on_world_choice)
         self.gui_device.on_update(self._on_world_choice)
 
@@ -337,6 +366,15 @@ class Page:
             return  # our own sync from the session
         on = self.gui_autopilot.value
         self._do(engage if on else disengage, "autopilot: ")
+        self._clear_message()
+
+    def _on_record(self, event) -> None:
+        if event.client is None:
+            return  # our own reset after a failure
+        if self.on_record is None:
+            self.show_error("recording is not available here")
+            return
+        self.on_record(self.gui_record.value)  # only sets: the recorder's thread opens the file
         self._clear_message()
 
     def _on_preset(self, name: str) -> None:

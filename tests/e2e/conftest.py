@@ -136,7 +136,10 @@ def drag(page, start, end, steps: int = 20, step_s: float = 0.04, hold: float = 
     page.mouse.up()
 
 
-@pytest.fixture(scope="session")
+# Per module, not per session: a Playwright left running keeps its event loop on this
+# thread, and a later test that starts its own (tests/app/test_telemetry_serve.py)
+# would fail with "using Playwright Sync API inside the asyncio loop".
+@pytest.fixture(scope="module")
 def playwright_instance():
     sync_api = pytest.importorskip("playwright.sync_api")
     if shutil.which(CHROMIUM) is None:

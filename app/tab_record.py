@@ -1,0 +1,134 @@
+"""The Record toggle of one browser tab: this tab's session to its own `.rrd`.
+
+`TabRecorder.want(on)` is all a viser callback calls: it only sets the wanted
+state and, if needed, starts a short-lived worker thread, which opens or closes
+the recording (`app.telemetry_feed.record_session`, file only: the `--rerun`
+live stream is separate). Each recording goes to a new timestamped file
+`<label>-YYYYmmdd-HHMMSS.rrd` in the recordings folder, created on first use.
+The worker reports through `on_status(text)` ("Recording to ...", "Saved ...")
+and `on_error(message)` (the file could not be opened or closed; the session
+runs on). `close()` (the tab goes away, the server stops) closes the file cleanly.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable
+from pathlib import Path
+
+log = logging.getLogger(__name__)
+
+CLOSE_TIMEOUT = 10.0  # s to wait for a start or stop in progress when the tab closes
+
+
+class TabRecorder:
+    """Records a running `app.session.Session` while wanted.
+
+    folder: where the `.rrd` files go; label: the file name's prefix (`tab3`);
+    scene: returns the scene logged with the settings, asked at each start.
+    """
+
+    def __init__(
+        self,
+        session: object,
+        folder: str | Path,
+        label: str,
+        *,
+        scene: Callable[[], str] = lambda: "",
+        on_status: Callable[[str], None] = lambda text: None,
+        on_error: Callable[[str], None] = lambda message: None,
+    ) -> None:
+        self.session = session
+        self.folder = Path(folder)
+        self.label = label
+        self.scene = scene
+        self.on_status = on_status
+        self.on_error = on_error
+        self.path: Path | None = None  # the file being written, or the last one saved
+        self.saved: list[Path] = []  # every file closed cleanly, in order
+        self._lock = threading.Lock()
+        self._wanted = False
+        self._stop: Callable[[], Path] | None = None  # set while recording
+        self._worker: threading.Thread | None = None
+        self._closed = False
+
+    @property
+    def recording(self) -> bool:
+        return self._stop is not None
+
+    def want(self, on: bool) -> None:
+        """Ask for recording on or off (cheap: for viser callbacks)."""
+        with self._lock:
+            if self._closed:
+                return
+            self._wanted = bool(on)
+            if self._worker is None:
+                self._worker = threading.Thread(
+                    target=self._run, name=f"record-{self.label}", daemon=True
+                )
+                self._worker.start()
+
+    def close(self) -> Path | None:
+        """Stop for good: finish what is in progress and close the file, if any.
+        Returns the path saved now, or None."""
+        with self._lock:
+            self._closed = True
+            worker = self._worker
+        if worker is not None and worker is not threading.current_thread():
+            worker.join(CLOSE_TIMEOUT)
+        return self._finish(report=False)
+
+    # ----------------------------------------------------------- the worker
+
+    def _run(self) -> None:
+        while True:
+            with self._lock:
+                on = self._wanted
+                if self._closed or on == (self._stop is not None):
+                    self._worker = None
+                    return
+            if on:
+                self._start()
+            else:
+                self._finish(report=True)
+
+    def _start(self) -> None:
+        from app.telemetry_feed import record_session, recording_path  # imports rerun
+
+        try:
+            self.folder.mkdir(exist_ok=True)  # the parent must exist (checked by serve)
+            path = recording_path(self.folder, self.label)
+            stop = record_session(self.session, path, scene=self.scene(), live="off")
+        except Exception as exc:
+            log.warning("%s: could not start recording in %s: %s", self.label, self.folder, exc)
+            with self._lock:
+                self._wanted = False  # the toggle goes back off
+            self.on_error(f"could not record to {self.folder}: {exc}")
+            return
+        with self._lock:
+            self._stop, self.path = stop, path
+            late = self._closed  # the tab closed meanwhile: whoever swaps first closes it
+        if late:
+            self._finish(report=False)
+            return
+        log.info("%s: recording to %s", self.label, path)
+        self.on_status(f"Recording to `{path}`")
+
+    def _finish(self, report: bool) -> Path | None:
+        with self._lock:
+            stop, self._stop = self._stop, None
+        if stop is None:
+            return None
+        try:
+            path = stop()
+        except Exception as exc:
+            log.warning("%s: could not close %s: %s", self.label, self.path, exc)
+            if report:
+                self.on_error(f"could not close {self.path}: {exc}")
+            return None
+        self.saved.append(path)
+        log.info("%s: saved %s", self.label, path)
+        if report:
+            self.on_status(f"Saved `{path}`")
+        return path
