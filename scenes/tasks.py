@@ -201,7 +201,7 @@ class FreePlay(_Trials):
         raise ValueError("free play has no trials; choose the positioning or tracking task")
 
     def abort(self) -> None:
-        pass  # nothing to abort: free play is always on
+        """Nothing to abort: free play is always on."""
 
     def desired(self, t: float) -> tuple[float, float]:
         return self.targets[0]
