@@ -157,13 +157,13 @@ class DemoServer:
         import viser
 
         from app.workspace_view import CAMERA_FOV, camera_height, workspace_frame
-        from app.world_view import EXPERIMENT_OF, build_world, view_of
-        from scenes.presets import get_setting
+        from app.world_view import build_world, view_of
+        from scenes.presets import experiment_for, get_setting
 
         if scene not in SCENES:
             raise ValueError(f"unknown scene {scene!r}; choose one of {tuple(SCENES)}")
         self.device, self.task = SCENES[scene]
-        get_setting(self.device, setting, EXPERIMENT_OF[(self.device, self.task)])  # validate
+        get_setting(self.device, setting, experiment_for(self.device, self.task))  # validate
         self.setting = setting
         # The Record toggle's folder (None: no toggle), fixed now against the current folder.
         self.recordings = Path(recordings).expanduser().absolute() if recordings else None

@@ -15,16 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.autopilot import engaged
-
-# (device, task) -> experiment whose geometry and table are used.
-EXPERIMENT_OF = {
-    ("B", "positioning"): "III",
-    ("B", "tracking"): "IV",
-    ("B", "free"): "III",
-    ("A", "positioning"): "I",
-    ("A", "tracking"): "II",
-    ("A", "free"): "I",
-}
+from scenes.presets import experiment_for
 
 
 @dataclass(frozen=True)
@@ -98,9 +89,7 @@ def build_world(device: str, task: str, setting: str | object = "C2", seed: int 
     """A world for the page: the experiment of (device, task), its table's setting."""
     from scenes.world import make_world
 
-    exp = EXPERIMENT_OF[(device, task)]
-    world = make_world(exp, setting, task, seed)
-    world.experiment = exp
+    world = make_world(experiment_for(device, task), setting, task, seed)
     world.serial = next(_SERIAL)  # unlike id(), never reused: the page redraws on a change
     return world
 

@@ -199,8 +199,29 @@ EXPERIMENTS: dict[str, Experiment] = {
     ),
 }
 
+# The experiment whose geometry and table a (device, task) uses; free play
+# takes the positioning one's.
+EXPERIMENT_FOR = {
+    ("A", "positioning"): "I",
+    ("A", "tracking"): "II",
+    ("B", "positioning"): "III",
+    ("B", "tracking"): "IV",
+}
 # The experiment whose table is a device's default (device B: Exp. III, K = 800).
-DEFAULT_EXPERIMENT = {"A": "I", "B": "III"}
+DEFAULT_EXPERIMENT = {
+    dev: exp for (dev, task), exp in EXPERIMENT_FOR.items() if task == "positioning"
+}
+
+
+def experiment_for(device: str, task: str) -> str:
+    """The experiment of `device` ("A"/"B") and `task` (positioning, tracking, free)."""
+    key = (device, "positioning" if task == "free" else task)
+    if key not in EXPERIMENT_FOR:
+        raise ValueError(
+            f"no experiment for device {device!r} and task {task!r}; devices are 'A', 'B', "
+            "tasks 'positioning', 'tracking', 'free'"
+        )
+    return EXPERIMENT_FOR[key]
 
 
 def get_setting(device: str, name: str, experiment: str | None = None) -> Setting:

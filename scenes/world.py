@@ -30,7 +30,7 @@ from controllers import (
 from .device import Device
 from .hand import HAND_DEFAULTS, Hand, HandParams, hand_step
 from .point_tool import PointTool, PointToolConfig
-from .presets import EXPERIMENTS, Setting, get_experiment, get_setting
+from .presets import EXPERIMENTS, Setting, experiment_for, get_experiment, get_setting
 from .sample import Sample
 from .tasks import FreePlay, Positioning, Task, Tracking, TrialResult
 
@@ -188,14 +188,11 @@ def make_device(device: str, T: float) -> Device:
 
 def make_task(kind: str, experiment: str, T: float, seed: int = 0) -> Task:
     """A task of `kind` with the geometry of `experiment` (or its device's sibling)."""
-    exp = get_experiment(experiment)
-    sibling = {"positioning": {"A": "I", "B": "III"}, "tracking": {"A": "II", "B": "IV"}}
-    if kind == "free":
-        geo = EXPERIMENTS[sibling["positioning"][exp.device]].geometry
-        return FreePlay(geo.centre)
-    if kind not in sibling:
+    if kind not in TASKS:
         raise ValueError(f"task must be one of {TASKS}, got {kind!r}")
-    geo = EXPERIMENTS[sibling[kind][exp.device]].geometry
+    geo = EXPERIMENTS[experiment_for(get_experiment(experiment).device, kind)].geometry
+    if kind == "free":
+        return FreePlay(geo.centre)
     return Positioning(geo, T, seed) if kind == "positioning" else Tracking(geo, T, seed)
 
 

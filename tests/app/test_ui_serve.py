@@ -22,7 +22,8 @@ from app.results import ResultsTable
 from app.serve import SCENES, DemoServer, add_parser
 from app.ui import beep_wav
 from app.workspace_view import workspace_frame
-from app.world_view import EXPERIMENT_OF, build_world, view_of
+from app.world_view import build_world, view_of
+from scenes.presets import experiment_for
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -86,7 +87,7 @@ def test_every_scene_builds_a_world_and_a_view(scene):
     w = build_world(device, task)
     w.run(10)
     v = view_of(w)
-    assert v.experiment == EXPERIMENT_OF[(device, task)] and v.device == device
+    assert v.experiment == experiment_for(device, task) and v.device == device
     assert v.task == task and v.setting.name == "C2"
     (cx, cy), extent = workspace_frame(v)
     for x, y in v.targets:

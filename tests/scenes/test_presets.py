@@ -61,3 +61,21 @@ def test_unknown_names_are_clear():
         get_setting("Z", "C2")
     with pytest.raises(ValueError, match="uses device B"):
         get_setting("A", "C2", "III")
+
+
+def test_experiment_for_device_and_task():
+    from scenes.presets import DEFAULT_EXPERIMENT, experiment_for
+
+    assert [
+        experiment_for(d, t)
+        for d, t in (
+            ("A", "positioning"),
+            ("A", "tracking"),
+            ("B", "positioning"),
+            ("B", "tracking"),
+            ("B", "free"),
+        )
+    ] == ["I", "II", "III", "IV", "III"]
+    assert DEFAULT_EXPERIMENT == {"A": "I", "B": "III"}
+    with pytest.raises(ValueError, match="no experiment for device 'Z'"):
+        experiment_for("Z", "tracking")
