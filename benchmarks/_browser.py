@@ -4,29 +4,11 @@ from __future__ import annotations
 
 import contextlib
 import shutil
-import socket
 import tempfile
 import time
 
-CHROMIUM = "/usr/bin/chromium"
-ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-]
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+from app.viewer import free_port
+from tests.e2e.chromium import CHROMIUM, CHROMIUM_ARGS, VIEWPORT
 
 
 @contextlib.contextmanager
@@ -43,9 +25,9 @@ def demo_with_tab(**server_kwargs):
             ctx = pw.chromium.launch_persistent_context(
                 user_data,
                 executable_path=CHROMIUM,
-                args=ARGS,
+                args=CHROMIUM_ARGS,
                 headless=True,
-                viewport={"width": 800, "height": 600},
+                viewport=VIEWPORT,
             )
             try:
                 page = ctx.new_page()

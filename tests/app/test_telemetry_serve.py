@@ -14,18 +14,13 @@ import numpy as np
 import pytest
 
 from app.schema import SATURATED, SIGNALS
+from app.viewer import free_port
 from tests.app.test_telemetry import read_back, series
+from tests.e2e.chromium import CHROMIUM, CHROMIUM_ARGS, VIEWPORT
 
-CHROMIUM = "/usr/bin/chromium"
 ROOT = Path(__file__).resolve().parents[2]
 
 pytestmark = pytest.mark.browser
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _wait_port(port: int, proc: subprocess.Popen, timeout: float = 60.0) -> None:
@@ -45,7 +40,7 @@ def _wait_port(port: int, proc: subprocess.Popen, timeout: float = 60.0) -> None
 def test_serve_record_survives_sigint_with_a_complete_file(tmp_path: Path) -> None:
     playwright = pytest.importorskip("playwright.sync_api")
     path = tmp_path / "serve.rrd"
-    port = _free_port()
+    port = free_port()
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen(
         [sys.executable, "-m", "app", "serve", "--port", str(port), "--record", str(path)],
@@ -60,10 +55,9 @@ def test_serve_record_survives_sigint_with_a_complete_file(tmp_path: Path) -> No
         with playwright.sync_playwright() as pw:
             browser = pw.chromium.launch(
                 executable_path=CHROMIUM,
-                args=["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-                      "--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
-            )  # fmt: skip
-            page = browser.new_page(viewport={"width": 800, "height": 600})
+                args=CHROMIUM_ARGS,
+            )
+            page = browser.new_page(viewport=VIEWPORT)
             page.goto(f"http://127.0.0.1:{port}/?fixedDpr=0.5")
             time.sleep(4.0)  # the tab's session steps in real time meanwhile
             proc.send_signal(signal.SIGINT)

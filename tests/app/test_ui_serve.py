@@ -8,7 +8,6 @@ import io
 import math
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -21,17 +20,12 @@ import pytest
 from app.results import ResultsTable
 from app.serve import SCENES, DemoServer, add_parser
 from app.ui import beep_wav
+from app.viewer import free_port
 from app.workspace_view import workspace_frame
 from app.world_view import build_world, view_of
 from scenes.presets import experiment_for
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def test_parser_defaults_follow_contract_2():
@@ -51,13 +45,13 @@ def test_parser_defaults_follow_contract_2():
 
 def test_bad_scene_or_setting_is_a_clear_error():
     with pytest.raises(ValueError, match="unknown scene"):
-        DemoServer(port=_free_port(), scene="nowhere", verbose=False)
+        DemoServer(port=free_port(), scene="nowhere", verbose=False)
     with pytest.raises(ValueError, match="setting"):
-        DemoServer(port=_free_port(), setting="C9", verbose=False)
+        DemoServer(port=free_port(), setting="C9", verbose=False)
 
 
 def test_serve_prints_the_url_serves_the_page_and_stops_on_sigterm():
-    port = _free_port()
+    port = free_port()
     proc = subprocess.Popen(
         [sys.executable, "-m", "app.serve", "--port", str(port)],
         cwd=ROOT,
@@ -125,7 +119,7 @@ def test_serve_with_record_writes_an_rrd_per_tab(tmp_path):
     from app.serve import attach_telemetry
     from app.session import Session
 
-    server = DemoServer(port=_free_port(), verbose=False)
+    server = DemoServer(port=free_port(), verbose=False)
     try:
         args = SimpleNamespace(record=str(tmp_path / "s.rrd"), rerun="off")
         close = attach_telemetry(server, args)

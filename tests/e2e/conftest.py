@@ -12,27 +12,16 @@ screen position comes from projecting its three.js object with
 from __future__ import annotations
 
 import shutil
-import socket
 import tempfile
 import time
 from collections.abc import Callable, Iterator
 
 import pytest
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-]
-VIEWPORT = {"width": 800, "height": 600}
+from app.viewer import free_port
+
+from .chromium import CHROMIUM, CHROMIUM_ARGS, VIEWPORT
+
 READY_TIMEOUT = 60.0  # s; software WebGL on 2 cores is slow to start
 
 _PROJECT = """(name) => {
@@ -57,12 +46,6 @@ _READY = """(names) => {
   for (const n of names) if (m.nodeRefFromName[n] === undefined) return false;
   return getComputedStyle(m.canvas).opacity === '1';
 }"""
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def wait_for(pred: Callable[[], object], timeout: float, what: str, every: float = 0.05):
