@@ -25,21 +25,6 @@ def path_length(p: np.ndarray) -> float:
     return float(np.hypot(*np.diff(p, axis=0).T).sum())
 
 
-def reach_index(
-    t: np.ndarray, p: np.ndarray, target, tolerance: float, dwell: float, T: float
-) -> int | None:
-    """Index of the sample at which the tool has been within `tolerance` of
-    `target` for `dwell` seconds (counted in samples of T), or None."""
-    inside = np.hypot(*(np.asarray(p, float) - np.asarray(target, float)).T) <= tolerance
-    need = dwell_samples(dwell, T)
-    run = 0
-    for i, ok in enumerate(inside):
-        run = run + 1 if ok else 0
-        if run > need:
-            return i
-    return None
-
-
 def dwell_samples(dwell: float, T: float) -> int:
     """The number of sample intervals that make up the dwell time."""
     return int(round(dwell / T))

@@ -90,9 +90,3 @@ def samples_to_array(samples: list[Sample]) -> np.ndarray:
     if not samples:
         return np.empty((0, len(FIELDS)))
     return np.asarray(samples, dtype=np.float64)
-
-
-def column(array: np.ndarray, *names: str) -> np.ndarray:
-    """Columns of a `samples_to_array` result by field name."""
-    idx = [FIELDS.index(n) for n in names]
-    return array[:, idx[0]] if len(idx) == 1 else array[:, idx]

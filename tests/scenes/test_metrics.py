@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from scenes.metrics import mean_log_error, path_length, reach_index
+from scenes.metrics import mean_log_error, path_length
 from scenes.presets import EXPERIMENTS
 from scenes.tasks import Positioning, Tracking
 
@@ -42,12 +43,17 @@ def test_path_length_of_a_polyline():
     assert path_length(np.zeros((1, 2))) == 0.0
 
 
-def test_reach_index_counts_the_dwell():
-    t = np.arange(100) * 0.01
-    p = np.zeros((100, 2))
-    p[:40, 0] = 1.0  # outside until index 40
-    i = reach_index(t, p, (0.0, 0.0), tolerance=0.001, dwell=0.2, T=0.01)
-    assert i == 60  # 40 + 0.2 / 0.01
+def test_reach_counts_the_dwell_in_samples():
+    geo = dataclasses.replace(EXPERIMENTS["III"].geometry, dwell=0.2)
+    task = Positioning(geo, 0.01)
+    task.start_trial(-geo.countdown, target=0)  # the start beep at t = 0
+    gx, gy = geo.targets[0]
+    events = [
+        task.update(k * 0.01, (gx + 1.0, gy) if k < 40 else (gx, gy))  # outside until 40
+        for k in range(100)
+    ]
+    assert events.index("done") == 60  # 40 + 0.2 s / 0.01 s
+    assert abs(task.results[-1].T - 0.6) < 1e-9  # reach time includes the dwell
 
 
 def test_constant_1mm_error_gives_L_minus_3():
