@@ -79,7 +79,34 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--no-practice", action="store_true", help="skip the practice trials")
     p.add_argument("--timeout", type=float, default=TRIAL_TIMEOUT, help="trial timeout, s")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no tables")
+    add_arm_args(p)
     return p
+
+
+def add_arm_args(p: argparse.ArgumentParser) -> None:
+    """--arm and --feedforward: which arm the virtual participants have (scenes/arm.py)."""
+    from scenes.arm import ARM_PRESETS, DEFAULT_FEEDFORWARD
+
+    p.add_argument(
+        "--arm",
+        choices=("drawn", *ARM_PRESETS),
+        default="drawn",
+        help="the participants' arm: drawn per participant from the cited ranges (default), "
+        "or one preset for all (rigid: the kinematic hand, the limiting case)",
+    )
+    p.add_argument(
+        "--feedforward",
+        choices=("on", "off"),
+        default="on" if DEFAULT_FEEDFORWARD else "off",
+        help="the arm's internal model that cancels its own dynamics "
+        f"(default {'on' if DEFAULT_FEEDFORWARD else 'off'})",
+    )
+
+
+def arm_choice_of(args, **extra) -> dict:
+    """The `VirtualParticipant` arm keywords of parsed `add_arm_args` flags."""
+    arm = None if args.arm == "drawn" else args.arm
+    return {"arm": arm, "feedforward": args.feedforward == "on", **extra}
 
 
 def run(args) -> int:
@@ -113,6 +140,7 @@ def run(args) -> int:
         scheduler=args.scheduler,
         record=args.record,
         progress=None if args.quiet else progress_bar("experiment " + ", ".join(ready)),
+        arm_choice=arm_choice_of(args),
     )
     for name, result in results.items():
         folder = out / name if args.experiment == "all" else out
@@ -171,9 +199,9 @@ def overshoot(samples, home, target) -> float:
     return float(max(along.max(), 0.0))
 
 
-def make_session(name: str, setting, seed: int, index: int, grip: float = 1.0):
+def make_session(name: str, setting, seed: int, index: int, **arm_choice):
     """A world of experiment `name` driven by virtual participant `index` of `seed`;
-    `grip` scales the participant's grip stiffness and damping (1: as drawn)."""
+    `arm_choice` (feedforward, arm, grip) as for `VirtualParticipant`."""
     from dataclasses import replace
 
     from scenes.participant import VirtualParticipant
@@ -186,12 +214,7 @@ def make_session(name: str, setting, seed: int, index: int, grip: float = 1.0):
     task = (
         Positioning(geo, setting.T, seed) if exp.task == "positioning" else Tracking(geo, setting.T)
     )
-    participant = VirtualParticipant.from_seed(seed, index)
-    if grip != 1.0:
-        p = participant.params
-        participant.params = replace(
-            p, stiffness_factor=p.stiffness_factor * grip, damping_factor=p.damping_factor * grip
-        )
+    participant = VirtualParticipant.from_seed(seed, index, **arm_choice)
     return World(make_device(exp.device, setting.T), setting, task, driver=participant), participant
 
 
@@ -204,7 +227,7 @@ def run_participant(
     record: bool = False,
     settings: dict | None = None,
     plan: Sequence[tuple] | None = None,
-    grip: float = 1.0,
+    arm_choice: dict | None = None,
 ) -> dict:
     """Every trial of one participant. Returns plain data (picklable):
     rows (dicts with CSV_FIELDS), params, timeouts, sim_time (s), wall and cpu (s), and,
@@ -212,7 +235,7 @@ def run_participant(
 
     `settings` maps setting names to `Setting`s (default: the experiment's table);
     `plan` is a list of (block, setting name, target) (default: `trial_plan`);
-    `grip` scales the grip impedance (the teaching sweep's loose grip).
+    `arm_choice` (feedforward, arm, grip) as for `VirtualParticipant` (default: the model's).
     """
     from scenes.presets import get_experiment
     from scenes.sample import samples_to_array
@@ -222,7 +245,7 @@ def run_participant(
     exp = get_experiment(name)
     table = settings or exp.settings
     plan = list(plan) if plan is not None else trial_plan(name, seed, index, practice)
-    world, participant = make_session(name, table[plan[0][1]], seed, index, grip)
+    world, participant = make_session(name, table[plan[0][1]], seed, index, **(arm_choice or {}))
     rows, recorded, timeouts, steps = [], [], 0, 0
     for n, (block, setting, target) in enumerate(plan):
         world.set_setting(table[setting])
@@ -273,6 +296,7 @@ def run_experiment(
     scheduler=None,
     record: int = 0,
     progress: Callable[[int, int], None] | None = None,
+    arm_choice: dict | None = None,
 ) -> dict:
     """Run a whole cohort; returns summary (Contract 4), rows, per-participant info."""
     return run_experiments(
@@ -285,6 +309,7 @@ def run_experiment(
         scheduler=scheduler,
         record=record,
         progress=progress,
+        arm_choice=arm_choice,
     )[name]
 
 
@@ -299,6 +324,7 @@ def run_experiments(
     scheduler=None,
     record: int = 0,
     progress: Callable[[int, int], None] | None = None,
+    arm_choice: dict | None = None,
 ) -> dict[str, dict]:
     """Run the cohorts of several experiments as one set of jobs (one per participant,
     in the order of `names`); returns name -> the result of `run_experiment`.
@@ -315,7 +341,9 @@ def run_experiments(
         sizes[name] = n
     t0 = time.perf_counter()
     jobs = [
-        (name, i, seed, practice, timeout, i < record) for name in names for i in range(sizes[name])
+        (name, i, seed, practice, timeout, i < record, None, None, arm_choice)
+        for name in names
+        for i in range(sizes[name])
     ]
     done = map_jobs(run_participant, jobs, workers=workers, scheduler=scheduler, progress=progress)
     wall = time.perf_counter() - t0
@@ -349,6 +377,7 @@ def run_experiments(
                 "cpu_s": sum(res["cpu"] for res in results),  # CPU time of the simulations
                 "executor": "dask" if scheduler is not None else f"processes:{workers or 'auto'}",
                 "params": [res["params"] for res in results],
+                "arm": arm_choice or {},
             },
         }
     return out

@@ -95,3 +95,39 @@ def sweep_plot(rows: Sequence[dict], path: str | Path, title: str = "") -> Path:
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+def map_plot(rows: Sequence[dict], path: str | Path, title: str = "") -> Path:
+    """Three heat maps over H (x, log) and arm stiffness k_a (y): overshoot, T and D.
+
+    The H with the lowest mean T of each arm is marked with a white dot.
+    """
+    import numpy as np
+
+    plt = _pyplot()
+    Hs = sorted({r["H_s"] for r in rows})
+    ks = sorted({r["k_a"] for r in rows})
+    cell = {(r["k_a"], r["H_s"]): r for r in rows}
+    panels = (("overshoot_mm", "overshoot (mm)"), ("T_s", "time T (s)"), ("D_m", "path D (m)"))
+    fig, axes = plt.subplots(1, 3, figsize=(14, 3.8), dpi=100)
+    for ax, (key, label) in zip(axes, panels, strict=True):
+        z = np.array(
+            [[np.nan if cell[k, h].get(key) is None else cell[k, h][key] for h in Hs] for k in ks]
+        )
+        im = ax.pcolormesh(np.arange(len(Hs) + 1), np.arange(len(ks) + 1), z, cmap="viridis")
+        fig.colorbar(im, ax=ax, label=label)
+        ax.set_xticks(np.arange(len(Hs)) + 0.5, [f"{h:.3g}" for h in Hs], rotation=60)
+        ax.set_yticks(np.arange(len(ks)) + 0.5, [f"{k:.0f}" for k in ks])
+        ax.set_xlabel("H (s)")
+        ax.set_ylabel("arm stiffness k_a (N/m)")
+        ax.set_title(label)
+        if key == "T_s":
+            for j, row in enumerate(z):
+                if np.isfinite(row).any():
+                    ax.plot(np.nanargmin(row) + 0.5, j + 0.5, "o", color="white", markersize=6)
+    fig.suptitle(title or "H against arm stiffness")
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path)
+    plt.close(fig)
+    return path

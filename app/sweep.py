@@ -11,7 +11,16 @@ mean log error L. The paper's argument: too small an H overshoots (the
 robot keeps pulling while the human decelerates), too large an H brakes
 the human (slow), H ~ 0.1 s sits in between.
 
-Writes sweep.csv, sweep.json and sweep.png to --out and prints the table.
+`--arm relaxed|normal|stiff|rigid` puts every participant on one preset
+arm (default: each participant's own, drawn from the cited ranges);
+`--feedforward on|off` picks the arm model (scenes/arm.py). Writes
+sweep.csv, sweep.json and sweep.png to --out and prints the table.
+
+`--map` adds the 2-D map of who the guideline holds for: positioning only,
+H against the arm's stiffness k_a (co-contraction levels from relaxed to
+stiff, k_a and b_a rising together, each participant's own mass), with
+overshoot, T and D per cell: map.csv, map.json and map.png (three heat maps,
+the best H of each arm marked).
 """
 
 from __future__ import annotations
@@ -20,6 +29,8 @@ import argparse
 import json
 import math
 from pathlib import Path
+
+from .experiment import add_arm_args
 
 PAIRS = {"A": ("I", "II"), "B": ("III", "IV")}
 
@@ -46,7 +57,20 @@ def add_parser(sub) -> argparse.ArgumentParser:
         help="scale of the participants' grip stiffness and damping (default 1; "
         "e.g. 0.2: a loose grip the device can move)",
     )
+    p.add_argument(
+        "--map",
+        action="store_true",
+        help="also map H against arm stiffness (positioning): map.csv/.json/.png",
+    )
+    p.add_argument(
+        "--map-arms",
+        dest="map_arms",
+        type=int,
+        default=5,
+        help="arm stiffness levels of the map, relaxed to stiff (default 5)",
+    )
     p.add_argument("--quiet", action="store_true")
+    add_arm_args(p)
     return p
 
 
@@ -81,6 +105,53 @@ def _plan(experiment: str, names: list[str], seed: int, index: int, stream: int)
     return [("main", *combos[i]) for i in rng.permutation(len(combos))]
 
 
+def _jobs(experiments, Hs, participants, seed, arm_choice) -> list[tuple]:
+    from .experiment import TRIAL_TIMEOUT
+
+    jobs = []
+    for name, stream in experiments:
+        settings = _settings(name, Hs)
+        for i in range(participants):
+            plan = _plan(name, list(settings), seed, i, stream)
+            jobs.append((name, i, seed, False, TRIAL_TIMEOUT, False, settings, plan, arm_choice))
+    return jobs
+
+
+def _summarize(sel: list[dict], pos: str, trk: str | None) -> dict:
+    """Means and sds of overshoot (mm), T, D (positioning) and L (tracking) of trial rows."""
+    from .stats import mean_sd
+
+    p = [r for r in sel if r["experiment"] == pos]
+    t = [r for r in sel if r["experiment"] == trk]
+    row: dict = {}
+    for col, vals in (
+        ("overshoot_mm", [1000.0 * r["overshoot"] for r in p if r["overshoot"] is not None]),
+        ("T_s", [r["T"] for r in p if r["T"] is not None]),
+        ("D_m", [r["D"] for r in p if r["D"] is not None]),
+        ("L", [r["L"] for r in t if r["L"] is not None]),
+    ):
+        m, sd = mean_sd(vals)
+        row[col] = m if vals else None
+        row[col + "_sd"] = sd if len(vals) > 1 else None
+    row["n_positioning"] = sum(r["T"] is not None for r in p)
+    row["n_tracking"] = sum(r["L"] is not None for r in t)
+    row["timeouts"] = sum(bool(r["timeout"]) for r in sel)
+    return row
+
+
+def _check(participants: int, arm_choice: dict | None) -> dict:
+    from scenes.participant import ParticipantParams
+
+    if participants < 1:
+        raise ValueError(f"participants must be >= 1, got {participants!r}")
+    choice = dict(arm_choice or {})
+    grip = choice.get("grip", 1.0)
+    if not (grip > 0 and math.isfinite(grip)):
+        raise ValueError(f"grip must be a finite number > 0, got {grip!r}")
+    ParticipantParams().arm_params("B", **choice)  # a bad arm choice raises here
+    return choice
+
+
 def run_sweep(
     device: str = "B",
     Hs: list[float] | None = None,
@@ -90,24 +161,19 @@ def run_sweep(
     workers: int | None = None,
     scheduler=None,
     progress=None,
-    grip: float = 1.0,
+    arm_choice: dict | None = None,
 ) -> list[dict]:
-    """One row per H: H_s, overshoot_mm, T_s, D_m, L (means) with _sd and counts."""
-    from .experiment import TRIAL_TIMEOUT, map_jobs, run_participant
-    from .stats import mean_sd
+    """One row per H: H_s, overshoot_mm, T_s, D_m, L (means) with _sd and counts.
 
-    if participants < 1:
-        raise ValueError(f"participants must be >= 1, got {participants!r}")
-    if not (grip > 0 and math.isfinite(grip)):
-        raise ValueError(f"grip must be a finite number > 0, got {grip!r}")
+    `arm_choice`: the participants' arm (feedforward, arm, grip, cocontraction), as for
+    `scenes.participant.VirtualParticipant` (default: each one's own, the default model).
+    """
+    from .experiment import map_jobs, run_participant
+
+    choice = _check(participants, arm_choice)
     Hs = Hs or H_values(0.005, 1.0, 9)
     pos, trk = PAIRS[device]
-    jobs = []
-    for name, stream in ((pos, 2), (trk, 3)):
-        settings = _settings(name, Hs)
-        for i in range(participants):
-            plan = _plan(name, list(settings), seed, i, stream)
-            jobs.append((name, i, seed, False, TRIAL_TIMEOUT, False, settings, plan, grip))
+    jobs = _jobs(((pos, 2), (trk, 3)), Hs, participants, seed, choice)
     results = map_jobs(
         run_participant, jobs, workers=workers, scheduler=scheduler, progress=progress
     )
@@ -116,22 +182,60 @@ def run_sweep(
     for h in Hs:
         key = f"H={h:.4g}"
         sel = [r for r in rows if r["setting"] == key]
-        p = [r for r in sel if r["experiment"] == pos]
-        t = [r for r in sel if r["experiment"] == trk]
-        row: dict = {"H_s": h, "setting": key}
-        for col, vals in (
-            ("overshoot_mm", [1000.0 * r["overshoot"] for r in p if r["overshoot"] is not None]),
-            ("T_s", [r["T"] for r in p if r["T"] is not None]),
-            ("D_m", [r["D"] for r in p if r["D"] is not None]),
-            ("L", [r["L"] for r in t if r["L"] is not None]),
-        ):
-            m, sd = mean_sd(vals)
-            row[col] = m if vals else None
-            row[col + "_sd"] = sd if len(vals) > 1 else None
-        row["n_positioning"] = sum(r["T"] is not None for r in p)
-        row["n_tracking"] = sum(r["L"] is not None for r in t)
-        row["timeouts"] = sum(bool(r["timeout"]) for r in sel)
-        out.append(row)
+        out.append({"H_s": h, "setting": key, **_summarize(sel, pos, trk)})
+    return out
+
+
+def map_levels(n: int) -> list[float]:
+    """n co-contraction levels from relaxed (0) to stiff (1)."""
+    if n < 2:
+        raise ValueError(f"map-arms must be >= 2, got {n!r}")
+    return [i / (n - 1) for i in range(n)]
+
+
+def run_map(
+    device: str = "B",
+    Hs: list[float] | None = None,
+    levels: list[float] | None = None,
+    participants: int = 6,
+    seed: int = 0,
+    *,
+    workers: int | None = None,
+    scheduler=None,
+    progress=None,
+    arm_choice: dict | None = None,
+) -> list[dict]:
+    """The map: one row per (arm level, H) of positioning trials, with k_a, b_a and the
+    damping ratio at the default mass, and overshoot_mm, T_s, D_m (means, sds)."""
+    from scenes.arm import DEFAULT_MASS, cocontracted
+
+    from .experiment import map_jobs, run_participant
+
+    choice = _check(participants, arm_choice)
+    choice.pop("arm", None)
+    Hs = Hs or H_values(0.005, 1.0, 9)
+    levels = levels if levels is not None else map_levels(5)
+    pos = PAIRS[device][0]
+    jobs = []
+    for c in levels:
+        jobs += _jobs(((pos, 2),), Hs, participants, seed, {**choice, "cocontraction": c})
+    results = map_jobs(
+        run_participant, jobs, workers=workers, scheduler=scheduler, progress=progress
+    )
+    out = []
+    for j, c in enumerate(levels):
+        k, b = cocontracted(c)
+        rows = [
+            r for res in results[j * participants : (j + 1) * participants] for r in res["rows"]
+        ]
+        for h in Hs:
+            key = f"H={h:.4g}"
+            sel = [r for r in rows if r["setting"] == key]
+            cell = _summarize(sel, pos, None)
+            for col in ("L", "L_sd", "n_tracking"):
+                cell.pop(col)
+            zeta = b / (2.0 * math.sqrt(k * DEFAULT_MASS))
+            out.append({"cocontraction": c, "k_a": k, "b_a": b, "zeta": zeta, "H_s": h, **cell})
     return out
 
 
@@ -152,50 +256,116 @@ def format_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def write_sweep(folder: str | Path, rows: list[dict], meta: dict) -> list[Path]:
+def _write_table(path: Path, rows: list[dict]) -> Path:
     import csv
 
-    from .figures import sweep_plot
-
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = [folder / "sweep.json", folder / "sweep.csv"]
-    paths[0].write_text(json.dumps({**meta, "rows": rows}, indent=2) + "\n")
-    with paths[1].open("w", newline="") as fh:
+    with path.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]), lineterminator="\n")
         w.writeheader()
         for r in rows:
             w.writerow({k: "" if v is None else v for k, v in r.items()})
+    return path
+
+
+def _arm_label(meta: dict) -> str:
+    arm = meta.get("arm") or "drawn"
+    ff = "feed-forward" if meta.get("feedforward", True) else "no feed-forward"
+    return f"arm {arm}, {ff}, grip x{meta.get('grip', 1.0):g}"
+
+
+def write_sweep(folder: str | Path, rows: list[dict], meta: dict) -> list[Path]:
+    from .figures import sweep_plot
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = [folder / "sweep.json", _write_table(folder / "sweep.csv", rows)]
+    paths[0].write_text(json.dumps({**meta, "rows": rows}, indent=2) + "\n")
     title = (
         f"Device {meta['device']}: H at fixed K, F ({meta['participants']} virtual "
-        f"participants, grip x{meta.get('grip', 1.0):g})"
+        f"participants, {_arm_label(meta)})"
     )
     paths.append(sweep_plot(rows, folder / "sweep.png", title))
     return paths
 
 
+def write_map(folder: str | Path, rows: list[dict], meta: dict) -> list[Path]:
+    from .figures import map_plot
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = [folder / "map.json", _write_table(folder / "map.csv", rows)]
+    paths[0].write_text(json.dumps({**meta, "rows": rows}, indent=2) + "\n")
+    title = (
+        f"Device {meta['device']}: who H ~ 0.1 s suits ({meta['participants']} virtual "
+        f"participants per cell, {_arm_label(meta)})"
+    )
+    paths.append(map_plot(rows, folder / "map.png", title))
+    return paths
+
+
+def best_H(rows: list[dict], key: str = "T_s") -> dict[float, float]:
+    """k_a -> the H of the map with the lowest mean `key` for that arm."""
+    best: dict[float, tuple[float, float]] = {}
+    for r in rows:
+        v = r.get(key)
+        if v is not None and (r["k_a"] not in best or v < best[r["k_a"]][0]):
+            best[r["k_a"]] = (v, r["H_s"])
+    return {k: h for k, (_, h) in best.items()}
+
+
+def format_map(rows: list[dict]) -> str:
+    head = f"{'k_a (N/m)':>10}{'zeta':>7}{'H (s)':>8}{'overshoot (mm)':>16}{'T (s)':>9}{'D (m)':>9}"
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        vals = [r.get(k) for k in ("overshoot_mm", "T_s", "D_m")]
+        o, t, d = ("-" if v is None else f"{v:.3f}" for v in vals)
+        lines.append(f"{r['k_a']:>10.0f}{r['zeta']:>7.2f}{r['H_s']:>8.4g}{o:>16}{t:>9}{d:>9}")
+    best = best_H(rows)
+    lines.append(
+        "fastest H per arm: " + ", ".join(f"{k:.0f} N/m: {h:.3g} s" for k, h in best.items())
+    )
+    return "\n".join(lines)
+
+
 def run(args) -> int:
-    from .experiment import progress_bar
+    from .experiment import arm_choice_of, progress_bar
 
     Hs = H_values(args.H_min, args.H_max, args.points)
-    rows = run_sweep(
-        args.device,
-        Hs,
-        args.participants,
-        args.seed,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        progress=None if args.quiet else progress_bar("sweep"),
-        grip=args.grip,
-    )
+    choice = arm_choice_of(args, grip=args.grip)
+    kw = {"workers": args.workers, "scheduler": args.scheduler, "arm_choice": choice}
     meta = {
         "device": args.device,
         "participants": args.participants,
         "seed": args.seed,
         "grip": args.grip,
+        "arm": choice["arm"],
+        "feedforward": choice["feedforward"],
     }
+    levels = map_levels(args.map_arms) if args.map else None
+    rows = run_sweep(
+        args.device,
+        Hs,
+        args.participants,
+        args.seed,
+        progress=None if args.quiet else progress_bar("sweep"),
+        **kw,
+    )
     paths = write_sweep(args.out, rows, meta)
     if not args.quiet:
         print(format_table(rows))
+    if levels is not None:
+        cells = run_map(
+            args.device,
+            Hs,
+            levels,
+            args.participants,
+            args.seed,
+            progress=None if args.quiet else progress_bar("map"),
+            **kw,
+        )
+        paths += write_map(args.out, cells, meta)
+        if not args.quiet:
+            print(format_map(cells))
+    if not args.quiet:
         print("wrote " + ", ".join(str(p) for p in paths))
     return 0

@@ -5,21 +5,27 @@ tool dot with a visual delay) and knows the protocol (home, targets, the
 drawn Lissajous path, the start beep). It never reads the controller or the
 setting: the same model runs every setting C0-C5.
 
-Body (scenes/hand.py). The motor command is a pointer r(t) (an equilibrium
-point, Feldman 1986; Flash 1987). The hand x follows r through the
-neuromuscular lag, a critically damped second-order lag of time constant
+Body (scenes/arm.py). The motor command is a pointer u(t), the arm's
+equilibrium point (Feldman 1986; Flash 1987). It reaches the muscles through
+the neuromuscular lag, a critically damped second-order lag of time constant
 tau_s = tau_n / 2, so the low-frequency delay 2 tau_s equals the identified
-neuromuscular lag tau_n (0.05-0.14 s, Kikuuwe et al. 2008, Sec. II):
+neuromuscular lag tau_n (0.05-0.14 s, Kikuuwe et al. 2008, Sec. II). The
+hand is the arm's endpoint mass m_a held to that equilibrium by the arm's
+stiffness k_a and damping b_a, and it grips the tool through the device's
+grip, so the robot's force moves the hand too:
 
-    x'' = (r - x) / tau_s^2 - 2 x' / tau_s
+    m_a x'' = k_a (r - x) + b_a (r' - x') [+ m_a r''] - h
 
-and holds the tool p through the arm/grip impedance (a firm grip):
-
-    h = h_max sat( (k_g (x - p) + b_g (x' - p')) / h_max )
-
-with k_g, b_g the device's hand defaults times a per-participant factor
-(hand endpoint stiffness a few hundred N/m, Mussa-Ivaldi, Hogan & Bizzi 1985;
-endpoint viscosity ~5-20 N s/m, Tsuji et al. 1995).
+Per participant: m_a uniform in 1-2 kg (Tsuji et al. 1995; Dolan, Friedman
+& Nagurka 1993) and a co-contraction level c uniform in [0, 1] that sets
+k_a = 200-800 N/m (Mussa-Ivaldi, Hogan & Bizzi 1985) and b_a = 5-20 N s/m
+(Tsuji et al. 1995) together, log-uniformly (`scenes.arm.cocontracted`):
+stiffness and damping rise together with co-contraction. The bracketed
+feed-forward term (an internal model of the arm's own dynamics) is the
+model's choice `scenes.arm.DEFAULT_FEEDFORWARD` unless the participant is
+made with `feedforward=`; `arm=` puts every participant on one preset arm of
+scenes/arm.py (the sweep's `--arm`); `grip=` scales the grip's stiffness and
+damping (the sweep's `--grip`).
 
 Positioning (Exp. I, III). A reaction time t_r after the start beep
 (choice reaction, Hick 1952) the pointer makes a minimum-jerk primary
@@ -79,7 +85,7 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
-from .hand import HAND_DEFAULTS, HandParams
+from .arm import DEFAULT_FEEDFORWARD, GRIPS, ArmParams, arm_preset, cocontracted
 
 # Seen speed below which the tool counts as at rest before a correction, m/s.
 V_SETTLE = 0.01
@@ -128,13 +134,14 @@ RANGES: dict[str, tuple[float, float, str, str]] = {
     "threshold": (0.5, 1.0, "-", "visual threshold / dot clearance (modelling choice)"),
     "hold_noise": (5e-5, 1.5e-4, "m", "postural drift and tremor sd at rest (modelling choice)"),
     "noise_time": (0.05, 0.2, "s", "correlation time of the motor noise (modelling choice)"),
-    "stiffness_factor": (
-        0.7,
-        1.4,
+    "cocontraction": (
+        0.0,
+        1.0,
         "-",
-        "grip/arm stiffness x device default (Mussa-Ivaldi, Hogan & Bizzi 1985)",
+        "co-contraction c: k_a 200-800 N/m (Mussa-Ivaldi, Hogan & Bizzi 1985), "
+        "b_a 5-20 N s/m (Tsuji et al. 1995), log-uniform in c",
     ),
-    "damping_factor": (0.7, 1.4, "-", "grip/arm damping x device default (Tsuji et al. 1995)"),
+    "arm_mass": (1.0, 2.0, "kg", "endpoint inertia m_a (Tsuji et al. 1995; Dolan et al. 1993)"),
     "prediction": (
         0.8,
         1.0,
@@ -166,8 +173,8 @@ class ParticipantParams:
     threshold: float = 0.75
     hold_noise: float = 1e-4
     noise_time: float = 0.1
-    stiffness_factor: float = 1.0
-    damping_factor: float = 1.0
+    cocontraction: float = 0.5
+    arm_mass: float = 1.5
     prediction: float = 0.9
     crossover: float = 1.0
 
@@ -183,15 +190,28 @@ class ParticipantParams:
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
 
-    def hand_params(self, device: str) -> HandParams:
-        """The hand of this participant on `device` ("A" or "B")."""
-        base = HAND_DEFAULTS.get(device, HandParams())
-        return HandParams(
-            stiffness=base.stiffness * self.stiffness_factor,
-            damping=base.damping * self.damping_factor,
-            force_cap=base.force_cap,
-            smoothing=self.lag / 2.0,
-        )
+    def arm_params(
+        self,
+        device: str,
+        feedforward: bool = DEFAULT_FEEDFORWARD,
+        arm: str | None = None,
+        grip: float = 1.0,
+        cocontraction: float | None = None,
+    ) -> ArmParams:
+        """The arm of this participant on `device` ("A" or "B"): as drawn, or preset `arm`,
+        or the drawn mass at co-contraction level `cocontraction` (0-1), always with this
+        participant's neuromuscular lag; `grip` scales the grip impedance."""
+        base = GRIPS[device]
+        changes = {
+            "smoothing": self.lag / 2.0,
+            "feedforward": feedforward,
+            "grip_stiffness": base["grip_stiffness"] * grip,
+            "grip_damping": base["grip_damping"] * grip,
+        }
+        if arm is not None:
+            return arm_preset(arm, device, **changes)
+        k, b = cocontracted(self.cocontraction if cocontraction is None else cocontraction)
+        return arm_preset("normal", device, mass=self.arm_mass, stiffness=k, damping=b, **changes)
 
 
 def draw_params(rng: np.random.Generator) -> ParticipantParams:
@@ -222,13 +242,31 @@ class VirtualParticipant:
     Reads only: world.t, world.task (phase, trial_time, home, targets, target,
     geometry), world.device.position() (seen with a delay) and
     world.device.name (to grip device A or B as a person would). Writes only
-    world.hand (grab, set_target, set_params). `submovements` counts the
+    world.hand (grab, set_target, params). `submovements` counts the
     sub-movements of the current trial (primary + corrections).
     """
 
-    def __init__(self, params: ParticipantParams, rng: np.random.Generator) -> None:
+    def __init__(
+        self,
+        params: ParticipantParams,
+        rng: np.random.Generator,
+        *,
+        feedforward: bool = DEFAULT_FEEDFORWARD,
+        arm: str | None = None,
+        grip: float = 1.0,
+        cocontraction: float | None = None,
+    ) -> None:
+        if not (grip > 0.0 and math.isfinite(grip)):
+            raise ValueError(f"grip must be a finite number > 0, got {grip!r}")
         self.params = params
         self.rng = rng
+        self.arm_choice = {
+            "feedforward": feedforward,
+            "arm": arm,
+            "grip": grip,
+            "cocontraction": cocontraction,
+        }
+        params.arm_params("B", **self.arm_choice)  # a bad choice raises here, not mid-run
         self._hand = None
         self._dt = 0.0
         self._t_prev = math.nan
@@ -243,9 +281,11 @@ class VirtualParticipant:
         self._new_trial()
 
     @classmethod
-    def from_seed(cls, seed: int, index: int = 0) -> VirtualParticipant:
+    def from_seed(cls, seed: int, index: int = 0, **arm_choice) -> VirtualParticipant:
+        """Participant `index` of cohort `seed`; `arm_choice`: feedforward, arm, grip,
+        cocontraction (see `ParticipantParams.arm_params`)."""
         rng = participant_rng(seed, index)
-        return cls(draw_params(rng), rng)
+        return cls(draw_params(rng), rng, **arm_choice)
 
     # -- per-trial state --------------------------------------------------------
     def _new_trial(self) -> None:
@@ -278,7 +318,7 @@ class VirtualParticipant:
     def __call__(self, world) -> None:
         hand, task = world.hand, world.task
         if hand is not self._hand:
-            hand.set_params(**asdict(self.params.hand_params(world.device.name)))
+            hand.params = self.params.arm_params(world.device.name, **self.arm_choice)
             self._hand = hand
         t = world.t
         if self._dt <= 0.0:

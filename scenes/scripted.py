@@ -9,9 +9,11 @@ minimum-jerk path of `duration` s,
 then stays on the target, corrected by what the eye sees: once the plan has
 ended, the pointer offset o integrates the remaining error,
 o' = k_c (target - p), as a person nudges a tool that the grip (or a
-sticky joint) left short. Tracking: the pointer follows the red dot `lag` s
-late (a pure pursuit). Between trials it holds the tool at home.
-The hand model (scenes/hand.py) turns the pointer into the human force.
+sticky joint) left short (k_c = 1/s keeps this loop stable on the most
+lightly damped preset arm, whose resonance is near 1.8 Hz). Tracking: the
+pointer follows the red dot `lag` s late (a pure pursuit). Between trials
+it holds the tool at home.
+The arm (scenes/arm.py) turns the pointer into the human force.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ class ScriptedHand:
         reaction: float = 0.2,  # delay after the start beep, s
         duration: float = 0.6,  # reach duration, s
         lag: float = 0.1,  # pursuit lag when tracking, s
-        correction: float = 4.0,  # visual correction gain k_c, 1/s
+        correction: float = 1.0,  # visual correction gain k_c, 1/s
     ) -> None:
         self.reaction, self.duration, self.lag, self.correction = (
             reaction,

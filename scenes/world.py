@@ -27,8 +27,8 @@ from controllers import (
     torque_limited_step,
 )
 
+from .arm import PAGE_DEFAULT_ARM, Arm, arm_preset, arm_step
 from .device import Device
-from .hand import HAND_DEFAULTS, Hand, HandParams, hand_step
 from .point_tool import PointTool, PointToolConfig
 from .presets import EXPERIMENTS, Setting, experiment_for, get_experiment, get_setting
 from .sample import Sample
@@ -58,14 +58,14 @@ class World:
         device: Device,
         setting: Setting,
         task: Task,
-        hand: Hand | None = None,
+        hand: Arm | None = None,
         driver: Callable[[World], None] | None = None,
         experiment: str | None = None,
     ) -> None:
         self.experiment = experiment  # whose geometry and table this world uses, if any
         self.device = device
         self.task = task
-        self.hand = hand or Hand(HAND_DEFAULTS.get(device.name, HandParams()))
+        self.hand = hand or Arm(arm_preset(PAGE_DEFAULT_ARM, device.name))
         self.driver = driver
         self.k = 0
         self._t0 = 0.0
@@ -147,7 +147,7 @@ class World:
                 tau = (a * fx + c * fy, b * fx + d * fy)  # tau = J^T f
         tx, ty = dev.position()
         vx, vy = dev.velocity()
-        hand.state, hx, hy = hand_step(hand.params, hand.state, self._T, tx, ty, vx, vy)
+        hand.state, hx, hy = arm_step(hand.params, hand.state, self._T, tx, ty, vx, vy)
         dev.step(fx, fy, hx, hy, tau)
         self.k += 1
         s = self.state

@@ -188,7 +188,7 @@ def test_submit_from_many_threads_is_safe():
             t.start()
         for t in ts:
             t.join()
-        assert math.isclose(s.call(lambda world: world.hand.state.rx), 0.049)
+        assert math.isclose(s.call(lambda world: world.hand.pointer[0]), 0.049)
     finally:
         s.stop()
 

@@ -60,7 +60,7 @@ def test_non_finite_pointer_is_rejected_and_changes_nothing():
     w.hand.set_target(0.01, 0.0)
     with pytest.raises(ValueError, match="finite"):
         w.hand.set_target(math.nan, 0.0)
-    assert w.hand.state.rx == 0.01
+    assert w.hand.pointer == (0.01, 0.0)
 
 
 def test_hand_commands_through_a_session():

@@ -105,8 +105,10 @@ def test_parameters_within_ranges_and_seeded():
         assert lo <= getattr(a, name) <= hi
     lag = a.lag
     assert 0.05 <= lag <= 0.14
-    hand = a.hand_params("B")
-    assert hand.smoothing == pytest.approx(lag / 2)
+    arm = a.arm_params("B")
+    assert arm.smoothing == pytest.approx(lag / 2)
+    assert arm.mass == a.arm_mass and 200.0 <= arm.stiffness <= 800.0
+    assert 5.0 <= arm.damping <= 20.0
 
 
 def test_cohort_varies():
@@ -131,10 +133,12 @@ def test_same_seed_same_movement():
     assert runs[0] == runs[1]
 
 
-@pytest.mark.parametrize("setting", ["C0", "C2"])
-def test_reaches_within_half_a_millimetre_on_device_A(setting):
+@pytest.mark.parametrize(("setting", "arm"), [("C2", None), ("C0", "rigid")])
+def test_reaches_within_half_a_millimetre_on_device_A(setting, arm):
+    """Guided, the drawn arm gets the heavy linkage into the 0.5 mm tolerance; unguided,
+    against 16-22 N of joint friction, the rigid hand (the limiting case) does."""
     pytest.importorskip("scenes.fivebar")
-    world = make_world("I", setting, driver=VirtualParticipant.from_seed(0, 1))
+    world = make_world("I", setting, driver=VirtualParticipant.from_seed(0, 1, arm=arm))
     geo = EXPERIMENTS["I"].geometry
     result, samples = run_trial(world, 0, timeout=20.0)
     gx, gy = geo.targets[0]

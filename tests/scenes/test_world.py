@@ -6,7 +6,6 @@ import math
 
 import pytest
 
-from scenes.hand import Hand, HandParams, hand_step
 from scenes.presets import EXPERIMENTS, SETTING_NAMES, Setting, get_setting
 from scenes.sample import FIELDS, Sample, samples_to_array
 from scenes.scripted import ScriptedHand, run_trial
@@ -116,56 +115,6 @@ def test_free_play_target_moves():
         w.start_trial()
     with pytest.raises(ValueError, match="finite"):
         w.task.set_target(math.nan, 0.0)
-
-
-# -- hand model -----------------------------------------------------------------
-
-
-def _drag(hand_params, steps_per_update=80, updates=10, T=1 / 1600):
-    """A tool held still at 0 while the pointer jumps 5 mm every 50 ms (20 Hz)."""
-    h = Hand(hand_params)
-    h.reset((0.0, 0.0))
-    h.grab()
-    forces = []
-    for i in range(updates):
-        h.set_target(0.005 * (i + 1), 0.0)
-        for _ in range(steps_per_update):
-            h.state, hx, hy = hand_step(h.params, h.state, T, 0.0, 0.0, 0.0, 0.0)
-            forces.append((hx, hy))
-    return h, forces
-
-
-def test_hand_force_is_continuous_between_pointer_updates():
-    _, forces = _drag(HandParams(force_cap=1e9))
-    xs = [f[0] for f in forces]
-    biggest_jump = max(abs(b - a) for a, b in zip(xs, xs[1:], strict=False))
-    # a direct spring on the pointer would jump by k * 5 mm = 1.5 N at each update
-    assert biggest_jump < 0.05 * 300.0 * 0.005
-    assert xs[-1] > 0.5
-
-
-def test_hand_force_is_capped():
-    _, forces = _drag(HandParams(force_cap=2.0), updates=40)
-    assert max(math.hypot(*f) for f in forces) == pytest.approx(2.0)
-
-
-def test_release_gives_zero_force_and_regrab_has_no_jump():
-    h, _ = _drag(HandParams())
-    h.release()
-    h.state, hx, hy = hand_step(h.params, h.state, 1 / 1600, 0.01, 0.0, 0.0, 0.0)
-    assert (hx, hy) == (0.0, 0.0)
-    h.grab()
-    h.state, hx, hy = hand_step(h.params, h.state, 1 / 1600, 0.01, 0.0, 0.0, 0.0)
-    assert abs(hx) < 1e-6  # the hand rode along with the tool while released
-
-
-def test_hand_rejects_non_finite_targets():
-    h = Hand()
-    h.grab()
-    with pytest.raises(ValueError, match="finite"):
-        h.set_target(math.inf, 0.0)
-    with pytest.raises(ValueError, match="force_cap must be"):
-        h.set_params(force_cap=-1.0)
 
 
 def test_reset_aborts_a_trial_and_keeps_free_play_free():
