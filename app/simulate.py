@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from app.paths import rrd_output
+from scenes.arm import ARM_PRESETS, DEFAULT_FEEDFORWARD, PAGE_DEFAULT_ARM
 from scenes.presets import EXPERIMENTS, SETTING_NAMES
 
 
@@ -18,18 +19,38 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "--record", type=rrd_output, metavar="PATH.rrd", default=None, help="write the run to .rrd"
     )
+    p.add_argument(
+        "--arm",
+        choices=ARM_PRESETS,
+        default=PAGE_DEFAULT_ARM,
+        help=f"the scripted hand's arm (scenes/arm.py; default {PAGE_DEFAULT_ARM})",
+    )
+    p.add_argument(
+        "--feedforward",
+        choices=("on", "off"),
+        default="on" if DEFAULT_FEEDFORWARD else "off",
+        help="the arm's internal model that cancels its own dynamics",
+    )
     return p
 
 
 def run(args) -> int:
+    from scenes.arm import arm_preset
     from scenes.scripted import ScriptedHand, run_trial
     from scenes.world import make_world
 
     if args.trials < 1:
         raise ValueError(f"--trials must be >= 1, got {args.trials}")
     world = make_world(args.experiment, args.setting, seed=args.seed, driver=ScriptedHand())
+    world.hand.params = arm = arm_preset(
+        args.arm, world.device.name, feedforward=args.feedforward == "on"
+    )
     recorder = _recorder(args, world)
     print(f"experiment {args.experiment}, setting {args.setting}: {world.setting.as_dict()}")
+    print(
+        f"arm {args.arm}, feed-forward {args.feedforward}: m_a {arm.mass:g} kg, "
+        f"k_a {arm.stiffness:g} N/m, b_a {arm.damping:g} N s/m, grip {arm.grip_stiffness:g} N/m"
+    )
     try:
         for i in range(args.trials):
             result, samples = run_trial(world, args.target)

@@ -1,11 +1,12 @@
-"""The world step: device + controller + task + hand, advanced one sample T.
+"""The world step: device + controller + task + the person's arm, advanced one sample T.
 
 Per sample k (t = k T):
-    driver (optional scripted or virtual hand) sets the hand's pointer target
+    driver (optional scripted or virtual person) sets the arm's pointer (intention)
     task.update(t, p)  -> phase; at the start beep the guidance starts afresh
     p_d = task.desired(t), p = device.measured_position()
     controller(p_d, p [, J]) -> f (and tau on a linkage)
-    hand -> h; device applies f (or tau) + h and pymunk steps T
+    arm (scenes/arm.py, `world.hand`) -> grip force h, the hand moved by the
+    tool's push-back; device applies f (or tau) + h and pymunk steps T
 and returns one immutable `Sample`. Everything is deterministic for a seed:
 no clocks, no global random state.
 """
