@@ -51,3 +51,45 @@ def test_tiny_sweep_writes_its_outputs(tmp_path, capsys):
         assert r["overshoot_mm"] >= 0 and r["T_s"] > 0 and r["D_m"] > 0.09 and r["L"] < -1
     assert len(list(csv.DictReader((tmp_path / "sweep.csv").open()))) == 2
     assert mpimg.imread(tmp_path / "sweep.png").shape[1] > 500
+
+
+def _args(*argv):
+    parser = argparse.ArgumentParser()
+    sweep.add_parser(parser.add_subparsers(dest="command"))
+    return parser.parse_args(["sweep", *argv])
+
+
+def test_tiny_map_writes_H_against_arm_stiffness(tmp_path, capsys):
+    import matplotlib.image as mpimg
+
+    args = _args(
+        "--out", str(tmp_path), "--participants", "1", "--points", "2", "--H-min", "0.01",
+        "--H-max", "0.5", "--workers", "1", "--map", "--map-arms", "2", "--feedforward", "off",
+    )  # fmt: skip
+    assert sweep.run(args) == 0
+    out = capsys.readouterr().out
+    assert "fastest H per arm" in out
+    data = json.loads((tmp_path / "map.json").read_text())
+    assert data["feedforward"] is False
+    cells = data["rows"]
+    assert sorted({round(c["k_a"]) for c in cells}) == [200, 800]
+    assert sorted({round(c["H_s"], 6) for c in cells}) == [0.01, 0.5]
+    for c in cells:
+        assert c["n_positioning"] == 3 and c["T_s"] > 0 and c["D_m"] > 0.09
+        assert 0.1 < c["zeta"] < 0.35
+    # The soft arm (k_a 200 N/m) and the stiff one (800) differ: the map is not one arm twice.
+    soft = [c["D_m"] for c in cells if round(c["k_a"]) == 200]
+    stiff = [c["D_m"] for c in cells if round(c["k_a"]) == 800]
+    assert soft != stiff
+    assert len(list(csv.DictReader((tmp_path / "map.csv").open()))) == 4
+    assert mpimg.imread(tmp_path / "map.png").shape[1] > 800
+
+
+def test_sweep_arm_preset_puts_every_participant_on_it():
+    rigid = sweep.run_sweep("B", [0.1], 1, 0, workers=1, arm_choice={"arm": "rigid"})
+    drawn = sweep.run_sweep("B", [0.1], 1, 0, workers=1)
+    assert rigid[0]["T_s"] != drawn[0]["T_s"]
+    with pytest.raises(ValueError, match="arm must be one of"):
+        sweep.run_sweep("B", [0.1], 1, 0, workers=1, arm_choice={"arm": "floppy"})
+    with pytest.raises(ValueError, match="grip must be"):
+        sweep.run_sweep("B", [0.1], 1, 0, workers=1, arm_choice={"grip": 0.0})

@@ -144,3 +144,24 @@ def test_reaches_within_half_a_millimetre_on_device_A(setting, arm):
     gx, gy = geo.targets[0]
     assert math.hypot(samples[-1].px - gx, samples[-1].py - gy) <= geo.tolerance
     assert 0.149 < result.D < 0.3
+
+
+def test_the_participant_puts_its_own_arm_on_the_hand():
+    """Drawn arm by default; a preset or a co-contraction level when asked; never the setting."""
+    from scenes.arm import arm_preset
+
+    vp = VirtualParticipant.from_seed(2, 0)
+    world = make_world("III", "C2", driver=vp)
+    world.step()
+    arm = world.hand.params
+    assert arm == vp.params.arm_params("B") and not arm.rigid
+    assert arm.mass == vp.params.arm_mass
+    rigid = VirtualParticipant.from_seed(2, 0, arm="rigid")
+    world = make_world("I", "C2", driver=rigid)
+    world.step()
+    assert world.hand.params.rigid
+    assert world.hand.params.grip_stiffness == arm_preset("rigid", "A").grip_stiffness
+    soft = vp.params.arm_params("B", cocontraction=0.0)
+    assert (soft.stiffness, soft.damping) == pytest.approx((200.0, 5.0))
+    with pytest.raises(ValueError, match="grip must be"):
+        VirtualParticipant.from_seed(2, 0, grip=-1.0)
