@@ -70,3 +70,16 @@ def test_simulate_record_writes_a_readable_file(tmp_path):
     for chunk in rr.chunk.RrdReader(str(path)).stream():
         entities.add(str(chunk.entity_path))
     assert {"/signals/p", "/signals/f", "/session"} <= entities
+
+
+def test_simulate_arm_flags_change_the_reach_and_bad_ones_are_refused():
+    out = {}
+    for arm, ff in (("rigid", "on"), ("relaxed", "off")):
+        r = _run("simulate", "--setting", "C3", "--target", "0", "--arm", arm, "--feedforward", ff)
+        assert r.returncode == 0, r.stderr
+        assert f"arm {arm}, feed-forward {ff}" in r.stdout
+        line = [x for x in r.stdout.splitlines() if x.startswith("trial 1")][0]
+        out[arm] = float(line.split("D = ")[1].split()[0])
+    assert out["relaxed"] > out["rigid"] > 0.099  # the soft arm without internal model overshoots
+    r = _run("simulate", "--arm", "floppy")
+    assert r.returncode == 2 and "invalid choice: 'floppy'" in r.stderr

@@ -117,6 +117,19 @@ def test_blocked_device_is_reported(tmp_path, capsys, monkeypatch):
 def test_rejects_bad_flags(tmp_path):
     assert main(["experiment", "III", "--participants", "1", "--out", str(tmp_path)]) == 2
     assert main(["experiment", "III", "--timeout", "0", "--out", str(tmp_path)]) == 2
+    with pytest.raises(SystemExit) as exit_:
+        main(["experiment", "III", "--arm", "floppy", "--out", str(tmp_path)])
+    assert exit_.value.code == 2
+
+
+def test_arm_flags_reach_every_participant_and_run_json(tmp_path):
+    args = [
+        "experiment", "III", "--participants", "2", "--no-practice", "--workers", "1",
+        "--record", "0", "--quiet", "--arm", "stiff", "--feedforward", "off",
+    ]  # fmt: skip
+    assert main([*args, "--out", str(tmp_path)]) == 0
+    run = json.loads((tmp_path / "run.json").read_text())
+    assert run["arm"] == {"arm": "stiff", "feedforward": False}
 
 
 def test_all_runs_one_pool_and_writes_a_folder_per_experiment(tmp_path, monkeypatch):
