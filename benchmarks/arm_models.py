@@ -74,13 +74,13 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(out))
         return 0
     print(f"Experiment {exp.name}, {args.participants} participants x 3 targets, seed {args.seed}")
-    head = f"{'candidate':28}{'setting':>8}{'D/dist':>8}{'overshoot mm':>14}{'subs':>6}"
+    head = f"{'candidate':28}{'setting':>8}{'D/dist':>8}{'overshoot mm':>14}{'subs':>8}"
     print(head + f"{'T (s)':>8}{'timeouts':>10}")
     for label, cells in out.items():
         for s, c in cells.items():
             vals = [c[k] for k in ("straightness", "overshoot_mm", "submovements", "T_s")]
             d, o, n, t = ("-" if v is None else f"{v:.3f}" for v in vals)
-            print(f"{label:28}{s:>8}{d:>8}{o:>14}{n:>6}{t:>8}{c['timeouts']:>10}")
+            print(f"{label:28}{s:>8}{d:>8}{o:>14}{n:>8}{t:>8}{c['timeouts']:>10}")
     return 0
 
 
