@@ -86,8 +86,8 @@ class ArmParams:
 
 
 # name -> (low, high, unit, source) of the arm's endpoint parameters in the
-# horizontal plane (the spec's cited measurements). The page accepts these
-# ranges widened by `PAGE_SPAN`; the virtual participant draws within them.
+# horizontal plane (the spec's cited measurements): the presets span them
+# and the virtual participant draws within them.
 ARM_RANGES: dict[str, tuple[float, float, str, str]] = {
     "mass": (1.0, 2.0, "kg", "endpoint inertia (Tsuji et al. 1995; Dolan et al. 1993)"),
     "stiffness": (
