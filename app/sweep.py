@@ -273,34 +273,34 @@ def _arm_label(meta: dict) -> str:
     return f"arm {arm}, {ff}, grip x{meta.get('grip', 1.0):g}"
 
 
+def _write(folder, stem: str, rows: list[dict], meta: dict, plot, title: str) -> list[Path]:
+    """STEM.json (meta + rows), STEM.csv and STEM.png (`plot(rows, path, title)`) in folder."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = [folder / f"{stem}.json", _write_table(folder / f"{stem}.csv", rows)]
+    paths[0].write_text(json.dumps({**meta, "rows": rows}, indent=2) + "\n")
+    paths.append(plot(rows, folder / f"{stem}.png", title))
+    return paths
+
+
 def write_sweep(folder: str | Path, rows: list[dict], meta: dict) -> list[Path]:
     from .figures import sweep_plot
 
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = [folder / "sweep.json", _write_table(folder / "sweep.csv", rows)]
-    paths[0].write_text(json.dumps({**meta, "rows": rows}, indent=2) + "\n")
     title = (
         f"Device {meta['device']}: H at fixed K, F ({meta['participants']} virtual "
         f"participants, {_arm_label(meta)})"
     )
-    paths.append(sweep_plot(rows, folder / "sweep.png", title))
-    return paths
+    return _write(folder, "sweep", rows, meta, sweep_plot, title)
 
 
 def write_map(folder: str | Path, rows: list[dict], meta: dict) -> list[Path]:
     from .figures import map_plot
 
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = [folder / "map.json", _write_table(folder / "map.csv", rows)]
-    paths[0].write_text(json.dumps({**meta, "rows": rows}, indent=2) + "\n")
     title = (
         f"Device {meta['device']}: who H ~ 0.1 s suits ({meta['participants']} virtual "
         f"participants per cell, {_arm_label(meta)})"
     )
-    paths.append(map_plot(rows, folder / "map.png", title))
-    return paths
+    return _write(folder, "map", rows, meta, map_plot, title)
 
 
 def best_H(rows: list[dict], key: str = "T_s") -> dict[float, float]:
