@@ -27,6 +27,14 @@ def _pyplot():
     return plt
 
 
+def _save(plt, fig, path: str | Path) -> Path:
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
 def bar_plot(summary: dict, measure: str, path: str | Path, title: str = "") -> Path:
     """Bars of `measure` mean +- sd per setting in FIGURE_ORDER, stars between neighbours."""
     plt = _pyplot()
@@ -55,11 +63,7 @@ def bar_plot(summary: dict, measure: str, path: str | Path, title: str = "") -> 
         ax.text(i + 0.5, y + 0.01 * span, mark, ha="center", va="bottom", fontsize=8)
     ax.axhline(0.0, color="black", linewidth=0.6)
     ax.set_ylim(lo - (0.05 * span if lo < 0 else 0.0), hi + 0.2 * span)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 def sweep_plot(rows: Sequence[dict], path: str | Path, title: str = "") -> Path:
@@ -90,11 +94,7 @@ def sweep_plot(rows: Sequence[dict], path: str | Path, title: str = "") -> Path:
         ax.axvline(0.1, color="grey", linestyle=":", linewidth=0.8)
         ax.grid(True, which="both", alpha=0.3)
     fig.suptitle(title or "Time constant H versus overshoot, time, path length and tracking")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 def map_plot(rows: Sequence[dict], path: str | Path, title: str = "") -> Path:
@@ -126,8 +126,4 @@ def map_plot(rows: Sequence[dict], path: str | Path, title: str = "") -> Path:
                 if np.isfinite(row).any():
                     ax.plot(np.nanargmin(row) + 0.5, j + 0.5, "o", color="white", markersize=6)
     fig.suptitle(title or "H against arm stiffness")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
