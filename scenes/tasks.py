@@ -4,8 +4,9 @@ A task owns the trial flow and says where the red dot is: `desired(t)` is
 p_d at world time t, `update(t, p)` advances the phase with the measured
 tool position and returns "start" at the start beep (the world then turns
 the guidance on afresh) or "done" when a trial ends (its result is appended
-to `results`). Phases: "idle" (p_d at home), "countdown" (3 s, p_d at home),
-"reach" / "track" (the trial), back to "idle" (the tool returns home).
+to `results`). Phases: "idle" (p_d at home), "countdown" (p_d at home; the
+geometry's 3 s unless a trial is started with its own), "reach" / "track"
+(the trial), back to "idle" (the tool returns home).
 """
 
 from __future__ import annotations
@@ -61,9 +62,17 @@ class _Trials:
         self.phase = "idle"
         self.t_beep = math.inf
 
-    def _begin(self, t: float, label: str) -> None:
+    def _countdown(self, countdown: float | None) -> float:
+        """This trial's countdown: `countdown` (validated) or the geometry's, s."""
+        if countdown is None:
+            return self.countdown
+        if not (isinstance(countdown, int | float) and math.isfinite(countdown) and countdown >= 0):
+            raise ValueError(f"countdown must be a finite number >= 0 s, got {countdown!r}")
+        return float(countdown)
+
+    def _begin(self, t: float, label: str, countdown: float) -> None:
         self.phase = "countdown"
-        self.t_beep = t + self.countdown
+        self.t_beep = t + countdown
         self.label = label
         self._t, self._p = [], []
 
@@ -102,11 +111,15 @@ class Positioning(_Trials):
             self._order = self._rng.sample(range(len(self.targets)), len(self.targets))
         return self._order.pop()
 
-    def start_trial(self, t: float, target: int | None = None, label: str = "") -> None:
+    def start_trial(
+        self, t: float, target: int | None = None, label: str = "", countdown: float | None = None
+    ) -> None:
+        """Start a trial at time t; `countdown` (s) for this trial only, else the geometry's."""
         if target is not None and not 0 <= target < len(self.targets):
             raise ValueError(f"target must be 0..{len(self.targets) - 1}, got {target!r}")
+        countdown = self._countdown(countdown)
         self.target = self.next_target() if target is None else target
-        self._begin(t, label)
+        self._begin(t, label, countdown)
         self._run = 0
 
     def desired(self, t: float) -> tuple[float, float]:
@@ -146,8 +159,10 @@ class Tracking(_Trials):
         self.centre = geometry.start
         self.targets: tuple[tuple[float, float], ...] = ()
 
-    def start_trial(self, t: float, target: int | None = None, label: str = "") -> None:
-        self._begin(t, label)
+    def start_trial(
+        self, t: float, target: int | None = None, label: str = "", countdown: float | None = None
+    ) -> None:
+        self._begin(t, label, self._countdown(countdown))
 
     def curve(self, n: int = 400) -> np.ndarray:
         """(n, 2) points of the whole Lissajous curve, m."""
@@ -197,7 +212,9 @@ class FreePlay(_Trials):
             raise ValueError(f"target must be finite (m), got ({x!r}, {y!r})")
         self.targets = ((float(x), float(y)),)
 
-    def start_trial(self, t: float, target: int | None = None, label: str = "") -> None:
+    def start_trial(
+        self, t: float, target: int | None = None, label: str = "", countdown: float | None = None
+    ) -> None:
         raise ValueError("free play has no trials; choose the positioning or tracking task")
 
     def abort(self) -> None:

@@ -113,8 +113,9 @@ class World:
     def results(self) -> list[TrialResult]:
         return self.task.results
 
-    def start_trial(self, target: int | None = None) -> None:
-        self.task.start_trial(self.t, target, label=self.setting.name)
+    def start_trial(self, target: int | None = None, countdown: float | None = None) -> None:
+        """Start a trial; `countdown` (s) overrides the task's for this trial only."""
+        self.task.start_trial(self.t, target, label=self.setting.name, countdown=countdown)
 
     def reset(self) -> None:
         """Tool and hand home at rest, trial aborted, proxy afresh (clock runs on)."""

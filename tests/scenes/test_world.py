@@ -127,3 +127,17 @@ def test_reset_aborts_a_trial_and_keeps_free_play_free():
     f = make_world("III", "C2", task="free")
     f.reset()
     assert f.task.phase == "free"
+
+
+@pytest.mark.parametrize("experiment", ["III", "IV"])
+def test_a_trial_may_have_its_own_countdown(experiment):
+    w = make_world(experiment, "C2")
+    w.start_trial(countdown=0.5)
+    assert w.task.t_beep == pytest.approx(w.t + 0.5)
+    assert w.task.countdown == 3.0  # the geometry's, for the next trial
+    w.run(round(0.5 / w.T) + 1)
+    assert w.task.phase in ("reach", "track")
+    w.reset()
+    with pytest.raises(ValueError, match="countdown"):
+        w.start_trial(countdown=math.nan)
+    assert w.task.phase == "idle"
