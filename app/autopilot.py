@@ -102,6 +102,22 @@ def carry_over(old, new) -> None:
         engage(new, pilot.seed, pilot.index)
 
 
+def own_arm(world):
+    """The person's own arm (`ArmParams`): the hand's, or, while a driver holds the
+    grip with its participant's arm, the one that driver restores."""
+    kept = getattr(world.driver, "hand_params", None)
+    return kept if kept is not None else world.hand.params
+
+
+def set_own_arm(world, params) -> None:
+    """Make `params` the person's own arm (a session command): the hand's now, or, while
+    a driver holds the grip, the one it restores when it lets go."""
+    if getattr(world.driver, "hand_params", None) is not None:
+        world.driver.hand_params = params
+    else:
+        world.hand.params = params
+
+
 def engaged(world) -> bool:
     """Whether the autopilot drives `world`."""
     return isinstance(getattr(world, "driver", None), Autopilot)

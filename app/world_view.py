@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.autopilot import engaged
+from app import compare
+from app.autopilot import engaged, own_arm
 from scenes.presets import experiment_for
 
 
@@ -30,8 +31,9 @@ class WorldView:
     trial_time: float  # s since the start beep (negative in the countdown)
     countdown: float  # s
     setting: object  # scenes.presets.Setting
-    hand: object  # scenes.hand.HandState
-    hand_params: object  # scenes.hand.HandParams
+    hand: object  # scenes.arm.ArmState (x, y the hand; ux, uy the pointer)
+    hand_params: object  # scenes.arm.ArmParams of the hand now
+    arm_params: object  # scenes.arm.ArmParams, the person's own (app.autopilot.own_arm)
     centre: tuple[float, float]
     targets: tuple[tuple[float, float], ...]
     target: int | None
@@ -42,6 +44,7 @@ class WorldView:
     segments: tuple  # device links to draw
     results: tuple  # TrialResult, all of this world
     autopilot: bool = False  # a virtual participant drives the hand (app/autopilot.py)
+    compare: object = None  # app.compare.CompareView of the last Compare H, or None
 
 
 def view_of(world) -> WorldView:
@@ -69,6 +72,7 @@ def view_of(world) -> WorldView:
         setting=world.setting,
         hand=world.hand.state,
         hand_params=world.hand.params,
+        arm_params=own_arm(world),
         centre=tuple(task.centre),
         targets=tuple(getattr(task, "targets", ())),
         target=getattr(task, "target", None),
@@ -79,6 +83,7 @@ def view_of(world) -> WorldView:
         segments=tuple(world.device.segments()),
         results=tuple(world.results),
         autopilot=engaged(world),
+        compare=compare.view(world),
     )
 
 
