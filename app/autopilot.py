@@ -118,6 +118,20 @@ def set_own_arm(world, params) -> None:
         world.hand.params = params
 
 
+def carry_arm(old, new) -> None:
+    """`new` replaces `old`: the person's own arm goes along, with the grip of `new`'s
+    device if that changed (device A's handle is gripped harder: `scenes.arm.GRIPS`).
+    Call before `carry_over`, which keeps the arm as the one to restore."""
+    from dataclasses import replace
+
+    from scenes.arm import GRIPS
+
+    arm = own_arm(old)
+    if new.device.name != old.device.name:
+        arm = replace(arm, **GRIPS[new.device.name])
+    new.hand.params = arm
+
+
 def engaged(world) -> bool:
     """Whether the autopilot drives `world`."""
     return isinstance(getattr(world, "driver", None), Autopilot)

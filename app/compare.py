@@ -129,6 +129,7 @@ class CompareView:
     status: str  # "running", "done", "cancelled"
     current: str | None  # the setting running now
     settings: tuple[str, ...]
+    legend: tuple[str, ...]  # per setting, e.g. "H = 0.1 s" or "no guidance"
     rows: tuple[CompareRow, ...]
     live: np.ndarray  # (n, 2) the running trial's path so far, m
     home: tuple[float, float]
@@ -261,6 +262,9 @@ class Compare:
             status=self.status,
             current=self.current,
             settings=tuple(s.name for s in self.settings),
+            legend=tuple(
+                "no guidance" if s.controller == "none" else f"H = {s.H:g} s" for s in self.settings
+            ),
             rows=tuple(self.rows),
             live=np.array(self._path, float).reshape(-1, 2),
             home=self._home,

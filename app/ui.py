@@ -13,8 +13,19 @@ holds the live plots (app/ui_plots.py); what it reads of a world is a
 `WorldView` (app/world_view.py).
 
 Dragging the tool is the human force: on press the hand grabs the tool, the
-pointer (offset so the tool does not jump to it) is the hand target, and the
-hand model (scenes/hand.py) turns it into h; release lets go (h = 0).
+pointer (offset so the tool does not jump to it) is the arm's equilibrium
+point (the person's intention), and the arm (scenes/arm.py: mass, stiffness,
+damping, gripping the tool) turns it into h; release lets go (h = 0). The
+workspace draws the pointer, the hand and the tool apart, so the robot's
+push shows as their offsets while you drag. The "Arm" folder chooses the
+person's arm: a preset (relaxed / normal / stiff / rigid, with the device's
+grip), the feed-forward internal model, and each parameter.
+
+"Compare H" (app/compare.py) lets the autopilot's virtual person reach one
+target under C0, C1, C2, C3 in turn, live, and overlays the four paths with
+their T, D and overshoot; any other choice or a drag cancels it. Optional
+aids that change no physics: the proxy displacement e drawn magnified
+(device B) and a force sound whose pitch and loudness follow |f|.
 
 "Autopilot (virtual participant)" hands the grip to a virtual participant
 (app/autopilot.py) that also starts trial after trial, for a demonstration
@@ -35,16 +46,26 @@ import math
 import wave
 from collections.abc import Callable
 from concurrent.futures import Future
+from dataclasses import replace
 
 import numpy as np
 import viser
 
-from app.autopilot import carry_over, disengage, engage
+from app import compare
+from app.autopilot import carry_arm, carry_over, disengage, engage, own_arm, set_own_arm
 from app.results import ResultsTable
 from app.session import Session, Snapshot
 from app.ui_plots import LivePlots
 from app.workspace_view import Workspace
 from app.world_view import WorldView, build_world, five_bar_available
+from scenes.arm import (
+    ARM_PRESETS,
+    ARM_RANGES,
+    DEFAULT_FEEDFORWARD,
+    PAGE_DEFAULT_ARM,
+    arm_preset,
+    preset_of,
+)
 
 log = logging.getLogger(__name__)
 
@@ -63,12 +84,22 @@ LOG_SLIDERS: dict[str, tuple[float, float, float]] = {
     "K": (-1.0, 6.0, 0.05),
     "H": (-3.0, 0.5, 0.05),
 }
-HAND_RANGES: dict[str, tuple[str, str, float, float, float]] = {
-    "stiffness": ("grip stiffness", "N/m", 0.0, 1e5, 1.0),
-    "damping": ("grip damping", "N s/m", 0.0, 1e4, 0.1),
+PAGE_SPAN = 10.0  # the page accepts the arm's cited ranges widened this much either way
+_k, _m, _b = ARM_RANGES["stiffness"], ARM_RANGES["mass"], ARM_RANGES["damping"]
+# The arm's fields: name -> (label, unit, low, high, step). Values outside get a
+# visible message and change nothing.
+ARM_FIELDS: dict[str, tuple[str, str, float, float, float]] = {
+    "mass": ("mass", "kg", _m[0] / PAGE_SPAN, _m[1] * PAGE_SPAN, 0.01),
+    "stiffness": ("stiffness", "N/m", _k[0] / PAGE_SPAN, _k[1] * PAGE_SPAN, 1.0),
+    "damping": ("damping", "N s/m", 0.0, _b[1] * PAGE_SPAN, 0.1),
+    "grip_stiffness": ("grip stiffness", "N/m", 0.0, 1e5, 1.0),
+    "grip_damping": ("grip damping", "N s/m", 0.0, 1e4, 0.1),
     "force_cap": ("force cap", "N", 0.0, 500.0, 0.1),
     "smoothing": ("pointer smoothing", "s", 1e-3, 1.0, 0.001),
 }
+COMPARE_HINT = "One click: the same person, the same target, four settings (about 10 s)."
+CUSTOM_ARM = "custom"  # shown in the preset selector when the arm is no preset
+E_GAINS = {"off": 1.0, "x10": 10.0, "x100": 100.0}  # magnified view of e (device B)
 CONTROLLERS = {
     "PSMC (eq. 11)": "psmc",
     "saturated PD (eq. 15)": "pd",
@@ -82,17 +113,24 @@ FLOOR_GRAB_RADIUS = 0.03  # a press on empty space this close to the tool grabs 
 PLOT_PERIOD = 0.1  # wall time between plot updates, s
 IDLE_PLOT_PERIOD = 1.0  # the same while nothing moves, s
 STATUS_PERIOD = 0.25  # wall time between status-line updates, s
+SOUND_PERIOD = 0.25  # wall time between force-sound tones, s
+SOUND_TONE = 0.22  # length of one force-sound tone, s
+SOUND_LEVELS = 8  # |f| / F is heard in this many steps
+SOUND_QUIET = 0.05  # below this |f| / F: silence
+BEEP_QUIET = 0.4  # no force tone this long after a countdown beep, s
 
 
 # ----------------------------------------------------------------- helpers
 
 
-def beep_wav(freq: float = 880.0, seconds: float = 0.12, rate: int = 8000) -> bytes:
-    """A short sine beep as 8-bit mono WAV bytes."""
+def beep_wav(
+    freq: float = 880.0, seconds: float = 0.12, rate: int = 8000, amplitude: float = 100.0
+) -> bytes:
+    """A short sine beep as 8-bit mono WAV bytes (amplitude in 8-bit steps, <= 127)."""
     n = int(seconds * rate)
     t = np.arange(n) / rate
     env = np.minimum(1.0, np.minimum(t, seconds - t) / 0.01)
-    pcm = (128 + 100 * env * np.sin(2 * np.pi * freq * t)).astype(np.uint8)
+    pcm = (128 + amplitude * env * np.sin(2 * np.pi * freq * t)).astype(np.uint8)
     buf = io.BytesIO()
     with wave.open(buf, "wb") as w:
         w.setnchannels(1)
@@ -106,12 +144,61 @@ _BEEP = base64.b64encode(beep_wav(880.0)).decode()
 _GO = base64.b64encode(beep_wav(1320.0, 0.25)).decode()
 
 
+def force_level(sample, setting) -> float:
+    """How hard the robot pushes, 0..1: |f| / F, or max|tau_i| / F_tau under eq. 16."""
+    if setting is None or sample is None:
+        return 0.0
+    if setting.controller == "tl_psmc":
+        limit, push = setting.F_tau, max(abs(sample.tau1), abs(sample.tau2))
+    else:
+        limit, push = setting.F, math.hypot(sample.fx, sample.fy)
+    if not (limit > 0.0 and math.isfinite(push)):
+        return 0.0
+    return min(push / limit, 1.0)
+
+
+def tone_step(level: float) -> int:
+    """The step (0 = silence .. SOUND_LEVELS) a force level is heard at."""
+    if not level >= SOUND_QUIET:
+        return 0
+    return max(1, min(SOUND_LEVELS, math.ceil(level * SOUND_LEVELS - 1e-9)))
+
+
+_TONES: dict[int, str] = {}
+
+
+def force_tone(step: int) -> str:
+    """The tone of step 1..SOUND_LEVELS (base64 WAV): pitch 220 -> 880 Hz and loudness
+    rising with the force."""
+    if step not in _TONES:
+        a = step / SOUND_LEVELS
+        wav = beep_wav(220.0 * 4.0**a, SOUND_TONE, amplitude=20.0 + 100.0 * a)
+        _TONES[step] = base64.b64encode(wav).decode()
+    return _TONES[step]
+
+
+def arm_line(p) -> str:
+    """The arm in words: its natural frequency and damping ratio, and what a 1 N push
+    moves at rest (pointer -> hand 1 N / k_a, hand -> tool 1 N / k_g)."""
+    grip = f"{1e3 / p.grip_stiffness:.2g} mm" if p.grip_stiffness > 0 else "inf"
+    if p.rigid:
+        return f"Arm: rigid (the hand is the pointer, k_a -> inf); 1 N moves the tool {grip}."
+    wn = p.natural_frequency
+    return (
+        f"Arm: natural frequency {wn / (2 * math.pi):.2g} Hz ({wn:.3g} rad/s), "
+        f"damping ratio {p.damping_ratio:.2f}; at 1 N the hand gives "
+        f"{1e3 / p.stiffness:.2g} mm, the grip {grip}."
+    )
+
+
 def _finite(*v: float) -> bool:
     return all(isinstance(x, (int, float)) and math.isfinite(x) for x in v)
 
 
 def _take_over(world, px: float, py: float) -> None:
-    """A drag starts: the human takes the handle (the autopilot, if on, goes off)."""
+    """A drag starts: the human takes the handle (the autopilot or a Compare H, if on,
+    goes off)."""
+    compare.cancel(world, "cancelled: a drag took over")
     disengage(world)
     world.hand.grab((px, py))
 
@@ -129,7 +216,11 @@ class Page:
         self._seen_results: dict[int, int] = {}  # world key -> results counted
         self._world_key: int | None = None
         self._synced_setting = None
-        self._synced_hand = None
+        self._synced_arm = None
+        self._compare_shown = None
+        self._last_sound = -math.inf
+        self._last_beep = -math.inf
+        self._view: WorldView | None = None
         self._synced_autopilot = False
         self._grab_offset = (0.0, 0.0)
         self._target_offset = (0.0, 0.0)
@@ -150,8 +241,16 @@ class Page:
     # ----------------------------------------------------------- commands
 
     def _do(self, fn: Callable, what: str = "") -> Future:
-        """Queue fn(world) on the session; show its error, if any, on the page."""
-        fut = self.session.submit(fn)
+        """Queue fn(world) on the session; show its error, if any, on the page.
+
+        A choice made on the page cancels a running Compare H first."""
+        note = f"cancelled: {what.rstrip(': ') or 'another choice'}"
+
+        def cmd(w):
+            compare.cancel(w, note)
+            return fn(w)
+
+        fut = self.session.submit(cmd)
         fut.add_done_callback(lambda f: self._report(f, what))
         return fut
 
@@ -284,6 +383,17 @@ class Page:
         self.gui_task.on_update(self._on_world_choice)
         self.gui_device.on_update(self._on_world_choice)
 
+        with gui.add_folder("Compare H"):
+            self.gui_compare = gui.add_button(
+                "Compare H (C0, C1, C2, C3)",
+                hint="the virtual participant reaches the top target under no guidance, "
+                "H = 0.5 s (too slow), 0.1 s and 0.01 s (too fast), one after the other; "
+                "any other choice or a drag cancels it",
+            )
+            self.gui_compare_status = gui.add_markdown(COMPARE_HINT)
+            self.gui_compare_table = gui.add_html("")
+        self.gui_compare.on_click(lambda e: self._on_compare())
+
         with gui.add_folder("Guidance"):
             self.gui_presets = gui.add_button_group("Preset", PRESETS)
             self.gui_controller = gui.add_dropdown("Controller", tuple(CONTROLLERS))
@@ -317,15 +427,53 @@ class Page:
         self.gui_export.on_click(lambda e: self._export())
         self.gui_clear.on_click(lambda e: self._clear_results())
 
-        with gui.add_folder("Hand model (advanced)", expand_by_default=False):
-            self.gui_hand: dict[str, viser.GuiNumberHandle] = {}
-            for name, (label, unit, lo, hi, step) in HAND_RANGES.items():
-                self.gui_hand[name] = h = gui.add_number(
-                    f"{label} ({unit})", 0.0, step=step, hint=f"in [{lo:g}, {hi:g}] {unit}"
-                )
-                h.on_update(lambda e, n=name: self._on_hand_param(e, n))
+        with gui.add_folder("Arm (the person)"):
+            self.gui_arm_preset = gui.add_dropdown(
+                "Arm preset",
+                ARM_PRESETS,
+                initial_value=PAGE_DEFAULT_ARM,
+                hint="co-contraction: relaxed, normal, stiff; rigid = the arm as a "
+                "position source (only the grip gives). The device's grip is kept.",
+            )
+            self.gui_feedforward = gui.add_checkbox(
+                "Feed-forward (internal model)",
+                DEFAULT_FEEDFORWARD,
+                hint="the arm adds the force its own mass needs to follow the pointer",
+            )
+            self.gui_arm_line = gui.add_markdown("")
+            with gui.add_folder("Arm parameters", expand_by_default=False):
+                self.gui_arm: dict[str, viser.GuiNumberHandle] = {}
+                for name, (label, unit, lo, hi, step) in ARM_FIELDS.items():
+                    self.gui_arm[name] = h = gui.add_number(
+                        f"{label} ({unit})", 0.0, step=step, hint=f"in [{lo:g}, {hi:g}] {unit}"
+                    )
+                    h.on_update(lambda e, n=name: self._on_arm_param(e, n))
+        self.gui_arm_preset.on_update(self._on_arm_preset)
+        self.gui_feedforward.on_update(self._on_feedforward)
+
+        with gui.add_folder("View"):
             self.gui_trail = gui.add_checkbox("Show trail", True)
-            self.gui_forces = gui.add_checkbox("Show forces, proxy, hand", True)
+            self.gui_forces = gui.add_checkbox(
+                "Show forces, proxy, pointer, hand",
+                True,
+                hint="black cross: the pointer (your intention); grey ring: your hand; "
+                "blue dot: the tool; purple: the proxy",
+            )
+            self.gui_e_gain = gui.add_dropdown(
+                "Magnify e (device B)",
+                tuple(E_GAINS),
+                hint="draw the proxy at p + gain e (|e| <= F/K = 1.25 mm): the physics "
+                "is unchanged",
+            )
+            self.gui_sound = gui.add_checkbox(
+                "Force sound",
+                False,
+                hint="pitch and loudness follow the robot force |f| / F",
+            )
+            gui.add_markdown(
+                "**+** pointer · grey ring hand · blue dot tool · purple proxy · "
+                "orange robot force f · green hand force h"
+            )
         self.gui_audio = gui.add_html("")
 
     # ----------------------------------------------------------- callbacks (thin)
@@ -355,6 +503,7 @@ class Page:
         session = self.session
 
         def swap(old) -> None:
+            carry_arm(old, world)  # the person's arm, with the new device's grip
             carry_over(old, world)  # the autopilot, if on, stays on
             session.replace_world(world)
 
@@ -412,15 +561,59 @@ class Page:
         self._do(lambda w: w.set_setting(w.setting.with_(**{name: value})), f"{name}: ")
         self._clear_message()
 
-    def _on_hand_param(self, event, name: str) -> None:
+    def _on_arm_param(self, event, name: str) -> None:
         if event.client is None:
             return
-        value = self.gui_hand[name].value
-        label, unit, lo, hi, _ = HAND_RANGES[name]
+        self._set_arm(name, self.gui_arm[name].value)
+
+    def _set_arm(self, name: str, value: float) -> None:
+        label, unit, lo, hi, _ = ARM_FIELDS[name]
         if not (_finite(value) and lo <= value <= hi):
             self.show_error(f"{label} must be in [{lo:g}, {hi:g}] {unit}, got {value!r}")
             return
-        self._do(lambda w: w.hand.set_params(**{name: value}), f"{label}: ")
+        self._do(lambda w: set_own_arm(w, replace(own_arm(w), **{name: value})), f"{label}: ")
+        self._clear_message()
+
+    def _on_arm_preset(self, event) -> None:
+        name = self.gui_arm_preset.value
+        if event.client is None or name == CUSTOM_ARM:
+            return
+
+        def apply(w) -> None:
+            ff = own_arm(w).feedforward
+            set_own_arm(w, arm_preset(name, w.device.name, feedforward=ff))
+
+        self._do(apply, f"arm {name}: ")
+        self._clear_message()
+
+    def _on_feedforward(self, event) -> None:
+        if event.client is None:
+            return
+        on = bool(self.gui_feedforward.value)
+        self._do(lambda w: set_own_arm(w, replace(own_arm(w), feedforward=on)), "feed-forward: ")
+        self._clear_message()
+
+    def _on_compare(self) -> None:
+        v = self._view
+        world = None
+        if v is not None and v.task != "positioning":  # Compare H reaches: positioning
+            try:
+                world = build_world(v.device, "positioning", "C2")
+            except Exception as exc:
+                self.show_error(f"compare H: {exc}")
+                return
+        session = self.session
+
+        def go(w) -> None:
+            if world is not None:
+                carry_arm(w, world)
+                disengage(w)
+                session.replace_world(world)
+                w = world
+            arm = own_arm(w)
+            compare.start(w, arm=preset_of(arm), feedforward=arm.feedforward)
+
+        self._do(go, "compare H: ")
         self._clear_message()
 
     def _export(self) -> None:
@@ -441,6 +634,7 @@ class Page:
         v: WorldView | None = snap.view
         if v is None or self._closed:
             return
+        self._view = v
         with self.client.atomic():
             if v.key != self._world_key:
                 self._new_world(v, first=self._world_key is None)
@@ -450,11 +644,18 @@ class Page:
             self._sync_panel(v)
             self._collect_results(v)
             ws = self.workspace
-            ws.draw_state(snap, v, forces=self.gui_forces.value, trail=self.gui_trail.value)
+            e_gain = E_GAINS[self.gui_e_gain.value] if v.device == "B" else 1.0
+            forces, trail = self.gui_forces.value, self.gui_trail.value
+            ws.draw_state(snap, v, forces=forces, trail=trail, e_gain=e_gain)
+            ws.draw_compare(v.compare)
+            self._draw_compare_table(v.compare)
             if wall - self._last_status >= STATUS_PERIOD:
                 self._last_status = wall
                 self._draw_status(snap, v)
-            self._countdown(v)
+            self._countdown(v, wall)
+            if self.gui_sound.value and wall - self._last_sound >= SOUND_PERIOD:
+                self._last_sound = wall
+                self._force_sound(snap, wall)
             if wall - self._last_plot >= (IDLE_PLOT_PERIOD if ws.still else PLOT_PERIOD):
                 self._last_plot = wall
                 self.plots.draw(snap, self._synced_setting)
@@ -483,11 +684,19 @@ class Page:
         if v.autopilot != self._synced_autopilot:
             self._synced_autopilot = v.autopilot
             self.gui_autopilot.value = v.autopilot
-        hp = v.hand_params
-        if hp != self._synced_hand:
-            self._synced_hand = hp
-            for name, h in self.gui_hand.items():
-                h.value = float(getattr(hp, name))
+        arm = v.arm_params
+        if arm != self._synced_arm:
+            self._synced_arm = arm
+            for name, h in self.gui_arm.items():
+                h.value = float(getattr(arm, name))
+            preset = preset_of(arm) or CUSTOM_ARM
+            options = ARM_PRESETS if preset != CUSTOM_ARM else (*ARM_PRESETS, CUSTOM_ARM)
+            if tuple(self.gui_arm_preset.options) != options:
+                self.gui_arm_preset.options = options
+            self.gui_arm_preset.value = preset
+            self.gui_feedforward.value = bool(arm.feedforward)
+            self.gui_arm_line.content = arm_line(arm)
+        self.gui_e_gain.visible = v.device == "B"
 
     def _collect_results(self, v: WorldView) -> None:
         seen = self._seen_results.get(v.key, 0)
@@ -518,7 +727,7 @@ class Page:
             f"{' · **autopilot**' if v.autopilot else ''}{err}"
         )
 
-    def _countdown(self, v: WorldView) -> None:
+    def _countdown(self, v: WorldView, wall: float = 0.0) -> None:
         """Countdown digits and beeps at -3, -2, -1 s and the start beep at 0."""
         text = ""
         if v.phase == "countdown":
@@ -527,17 +736,82 @@ class Page:
             if k not in self._beeps_done:
                 self._beeps_done.add(k)
                 self._beep(_BEEP)
+                self._last_beep = wall
         elif v.phase in ("reach", "track"):
             text = "GO" if v.trial_time < 0.6 else ""
             if 0 not in self._beeps_done:
                 self._beeps_done.add(0)
                 self._beep(_GO)
+                self._last_beep = wall
         elif v.phase == "idle":
             self._beeps_done.clear()
         self.workspace.show_countdown(text)
 
-    def _beep(self, b64: str) -> None:
+    def _force_sound(self, snap: Snapshot, wall: float) -> None:
+        """One short tone for the robot force now (silent when it hardly pushes)."""
+        if wall - self._last_beep < BEEP_QUIET:
+            return  # the countdown's beeps come first
+        step = tone_step(force_level(snap.sample, self._synced_setting))
+        if step:
+            self._beep(force_tone(step), kind=f"force{step}")
+
+    def _beep(self, b64: str, kind: str = "beep") -> None:
         self._beep_n += 1
         self.gui_audio.content = (
-            f'<audio autoplay data-n="{self._beep_n}" src="data:audio/wav;base64,{b64}"></audio>'
+            f'<audio autoplay data-n="{self._beep_n}" data-kind="{kind}" '
+            f'src="data:audio/wav;base64,{b64}"></audio>'
         )
+
+    def _draw_compare_table(self, c) -> None:
+        """The Compare H table and status line (only when they change)."""
+        key = None if c is None else (c.serial, c.status, c.current, len(c.rows))
+        if key == self._compare_shown:
+            return
+        self._compare_shown = key
+        if c is None:  # a new world: nothing compared in it yet
+            self.gui_compare_table.content = ""
+            self.gui_compare_status.content = COMPARE_HINT
+            return
+        self.gui_compare_table.content = compare_table(c)
+        if c.status == "running":
+            i = c.settings.index(c.current) if c.current in c.settings else len(c.rows)
+            text = f"Running **{c.current}** ({i + 1} of {len(c.settings)}), {c.arm}."
+        elif c.status == "done":
+            text = f"Done in {c.duration:.1f} s, {c.arm}: the paths are drawn in the workspace."
+        else:
+            text = f"Stopped after {len(c.rows)} of {len(c.settings)} ({c.note})."
+        self.gui_compare_status.content = text
+
+
+def compare_table(c) -> str:
+    """HTML table of a comparison (`app.compare.CompareView`): legend swatch, setting,
+    T (s), D (mm), overshoot (mm); a row per setting, "..." until it is run."""
+    from app.workspace_view import COMPARE_COLORS
+
+    done = {r.setting: r for r in c.rows}
+    head = "".join(
+        f'<th style="text-align:{a};padding:1px 5px">{h}</th>'
+        for h, a in (("", "left"), ("setting", "left"), ("T (s)", "right"), ("D (mm)", "right"))
+    )
+    head += '<th style="text-align:right;padding:1px 5px">overshoot (mm)</th>'
+    rows = []
+    for i, (name, legend) in enumerate(zip(c.settings, c.legend, strict=True)):
+        r = done.get(name) if i < len(c.rows) else None
+        color = "rgb({},{},{})".format(*COMPARE_COLORS.get(name, (0, 0, 0)))
+        swatch = (
+            f'<span style="display:inline-block;width:18px;height:5px;background:{color}"></span>'
+        )
+        if r is None:
+            cells = ["..." if name == c.current else "", "", ""]
+        else:
+            T = f"{r.T:.2f}" if r.reached else "not reached"
+            cells = [T, f"{r.D * 1e3:.1f}", f"{r.overshoot * 1e3:.2f}"]
+        tds = "".join(f'<td style="text-align:right;padding:1px 5px">{x}</td>' for x in cells)
+        rows.append(
+            f'<tr data-setting="{name}"><td style="padding:1px 5px">{swatch}</td>'
+            f'<td style="padding:1px 5px">{name} ({legend})</td>{tds}</tr>'
+        )
+    return (
+        '<table class="compare-h" style="font-size:0.85em;border-collapse:collapse">'
+        f"<tr>{head}</tr>{''.join(rows)}</table>"
+    )

@@ -4,8 +4,15 @@ The workspace is the paper's screen, to scale in metres on the z = 0 plane,
 camera straight down: centre and target circles, the red desired dot p_d,
 the blue tool dot p. And what the participants could not see: the proxy p_s
 and the virtual coupling (tool to proxy), the robot force f (orange, red
-and labelled when |f| = F) and the human force h (green) as arrows, the hand
-(grey) and its grip line, a fading trail of the tool, the five-bar's links.
+and labelled when |f| = F) and the human force h (green) as arrows, the
+pointer (a black cross: the person's intention, the arm's equilibrium
+point), the hand (a grey ring, the arm's endpoint) with the arm's line from
+the pointer and the grip's line to the tool, a fading trail of the tool, the
+five-bar's links. The offsets pointer -> hand -> tool are the force made
+visible (pseudo-haptic feedback, Lecuyer et al. 2000): |h| / k_a and
+|h| / k_g at rest. Optionally the proxy displacement e drawn magnified
+(`e_gain`: the proxy marker at p + gain e), and the paths of the last
+Compare H (app/compare.py), one colour per setting.
 
 `Workspace` owns the nodes of one client's scene and only draws: the page
 (app/ui.py) registers the drag callbacks on `n_grab`, `n_floor` and
@@ -35,7 +42,20 @@ TRAIL_SECONDS = 2.0  # fading trail length, s
 TRAIL_STILL = 2e-4  # a trail spanning less than this is not drawn, m
 BLUE, RED, ORANGE, GREEN = (30, 90, 255), (230, 30, 30), (255, 140, 0), (20, 160, 60)
 GREY, PURPLE, DARK = (120, 120, 120), (150, 60, 200), (60, 60, 60)
+BLACK = (0, 0, 0)
 TRAIL_OLD = (215, 225, 255)  # the colour the trail fades to
+POINTER_ARM = 0.002  # half-length of the pointer cross's bars, m
+HAND_RADIUS = 0.0015  # the hand ring, m
+# Heights above the floor plane, m: the tool, proxy, hand and pointer ride above the
+# force arrows (their heads reach ~7 mm up), so a push along the arm never hides them.
+Z_TOOL, Z_PROXY, Z_LINES, Z_HAND, Z_POINTER = 0.008, 0.0085, 0.0088, 0.009, 0.0092
+# Compare H: one colour per setting (no guidance, too slow, appropriately slow, too fast).
+COMPARE_COLORS = {
+    "C0": (90, 90, 90),
+    "C1": (0, 160, 210),
+    "C2": (30, 170, 40),
+    "C3": (210, 0, 170),
+}
 
 
 def workspace_frame(v: WorldView) -> tuple[tuple[float, float], float]:
@@ -149,13 +169,25 @@ class Workspace:
         self.n_proxy = lines("/ws/p_s", _ring((0, 0), 0.0015, 0.0), PURPLE, 2.0)
         self.n_links = sc.add_line_segments("/ws/links", none, GREY, thickness=0.006, visible=False)
         self.n_tool = sc.add_cylinder(
-            "/ws/tool", radius=0.002, height=0.0005, color=BLUE, position=(0, 0, 0.002)
+            "/ws/tool", radius=0.002, height=0.0005, color=BLUE, position=(0, 0, Z_TOOL)
         )
         self.n_grab = pad("/ws/tool_grab", GRAB_RADIUS, BLUE, 0.12, 0.0015)
-        self.n_hand = sc.add_cylinder(
-            "/ws/hand", radius=0.003, height=0.0003, color=GREY, opacity=0.6, visible=False
-        )
+        self.n_hand = lines("/ws/hand", _ring((0, 0), HAND_RADIUS, 0.0, 24), DARK, 3.0)
+        self.n_hand.visible = False
         self.n_grip = lines("/ws/grip", none, GREY, 1.0, visible=False)
+        a = POINTER_ARM
+        cross = np.array([[[-a, 0, 0], [a, 0, 0]], [[0, -a, 0], [0, a, 0]]], np.float32)
+        self.n_pointer = lines("/ws/pointer", cross, BLACK, 3.0, visible=False)
+        self.n_arm = lines("/ws/arm", none, DARK, 1.0, visible=False)
+        self.n_e_gain = sc.add_label("/ws/e_gain", "", anchor="top-left", visible=False)
+        self.n_compare = {
+            name: lines(f"/ws/compare/{name}", none, color, 3.0, visible=False)
+            for name, color in COMPARE_COLORS.items()
+        }
+        self.n_compare_label = sc.add_label(
+            "/ws/compare/label", "", anchor="center-center", font_screen_scale=1.4, visible=False
+        )
+        self._compare_drawn: tuple | None = None
         arrow = {"shaft_radius": 0.0012, "head_radius": 0.0035, "head_length": 0.007}
         self.n_f = sc.add_arrows("/ws/f", np.zeros((1, 2, 3)) + 1e-4, ORANGE, **arrow)
         self.n_h = sc.add_arrows("/ws/h", np.zeros((1, 2, 3)) + 1e-4, GREEN, **arrow)
@@ -212,6 +244,8 @@ class Workspace:
         self.grid.colors = GRID_COLORS(half)
         self.grid.position = (round(cx / 0.05) * 0.05, round(cy / 0.05) * 0.05, -0.002)
         self.n_countdown.position = (cx, cy + extent - 0.015, 0.01)
+        self.n_compare_label.position = (cx, cy - extent + 0.012, 0.01)
+        self._compare_drawn = None
         if first:  # the server's initial camera already shows the first world
             return
         self.set_camera((cx, cy), extent)
@@ -234,8 +268,11 @@ class Workspace:
         cam.look_at = (cx, cy, 0.0)
         self._camera_pending = None
 
-    def draw_state(self, snap: Snapshot, v: WorldView, forces: bool, trail: bool) -> None:
-        """The moving parts; `forces`: show forces, proxy and hand; `trail`: the trail.
+    def draw_state(
+        self, snap: Snapshot, v: WorldView, forces: bool, trail: bool, e_gain: float = 1.0
+    ) -> None:
+        """The moving parts; `forces`: show forces, proxy, pointer and hand; `trail`: the
+        trail; `e_gain`: the proxy drawn at p + e_gain e (1: where it is).
 
         Sets `still` when nothing moved since the last call (nothing is sent then).
         """
@@ -243,7 +280,8 @@ class Workspace:
         if s is None:
             return
         hs = v.hand
-        drawn = (*s[1:13], s.saturated, hs.gripping, hs.x, hs.y, forces, trail)
+        drawn = (*s[1:13], s.saturated, hs.gripping, hs.x, hs.y, hs.ux, hs.uy)
+        drawn += (forces, trail, e_gain)
         last = self._last_drawn
         self.still = (
             last is not None
@@ -253,18 +291,20 @@ class Workspace:
         if self.still:
             return  # nothing moved: no messages (an idle tab costs next to nothing)
         self._last_drawn = drawn
-        z = 0.002
-        self.n_tool.position = (s.px, s.py, z)
+        self.n_tool.position = (s.px, s.py, Z_TOOL)
         self.n_grab.position = (s.px, s.py, 0.0015)
         self.n_pd.position = (s.pdx, s.pdy, 0.001)
         self.n_pd_grab.position = (s.pdx, s.pdy, 0.0008)
         self.n_pd_grab.visible = v.task == "free"
-        self.n_proxy.position = (s.psx, s.psy, 0.0025)
+        qx, qy = s.px + e_gain * s.ex, s.py + e_gain * s.ey  # p_s when e_gain = 1
+        self.n_proxy.position = (qx, qy, Z_PROXY)
         self.n_proxy.visible = forces and v.setting.controller != "none"
-        self.n_coupling.points = np.array(
-            [[[s.px, s.py, 0.0025], [s.psx, s.psy, 0.0025]]], np.float32
-        )
+        self.n_coupling.points = np.array([[[s.px, s.py, Z_PROXY], [qx, qy, Z_PROXY]]], np.float32)
         self.n_coupling.visible = self.n_proxy.visible
+        self.n_e_gain.visible = self.n_proxy.visible and e_gain != 1.0
+        if self.n_e_gain.visible:
+            self.n_e_gain.text = f"e x{e_gain:g}"
+            self.n_e_gain.position = (qx + 0.002, qy - 0.002, Z_PROXY)
         fmag, hmag = math.hypot(s.fx, s.fy), math.hypot(s.hx, s.hy)
         self.n_f.visible = forces and fmag * FORCE_SCALE > ARROW_MIN
         if self.n_f.visible:
@@ -277,11 +317,13 @@ class Workspace:
         self.n_sat.position = (s.px, s.py + 0.01, 0.004)
         grip = bool(hs.gripping) and forces
         self.n_hand.visible = self.n_grip.visible = grip
+        self.n_pointer.visible = self.n_arm.visible = grip
         if grip:
-            self.n_hand.position = (hs.x, hs.y, 0.0005)
-            self.n_grip.points = np.array(
-                [[[hs.x, hs.y, 0.0005], [s.px, s.py, 0.0005]]], np.float32
-            )
+            self.n_hand.position = (hs.x, hs.y, Z_HAND)
+            self.n_pointer.position = (hs.ux, hs.uy, Z_POINTER)
+            z = Z_LINES
+            self.n_grip.points = np.array([[[hs.x, hs.y, z], [s.px, s.py, z]]], np.float32)
+            self.n_arm.points = np.array([[[hs.ux, hs.uy, z], [hs.x, hs.y, z]]], np.float32)
         if v.segments:
             seg = np.array([[[a[0], a[1], 0.0], [b[0], b[1], 0.0]] for a, b in v.segments])
             self.n_links.points = seg.astype(np.float32)
@@ -303,3 +345,26 @@ class Workspace:
         colors = (np.array(BLUE) * (1 - a) + np.array(TRAIL_OLD) * a).astype(np.uint8)
         self.n_trail.points = pts
         self.n_trail.colors = colors
+
+    def draw_compare(self, c) -> None:
+        """The paths of a comparison (`app.compare.CompareView`, or None: nothing)."""
+        key = None
+        if c is not None:
+            key = (c.serial, c.status, c.current, len(c.rows), len(c.live))
+        if key == self._compare_drawn:
+            return
+        self._compare_drawn = key
+        paths = {} if c is None else {r.setting: r.path for r in c.rows}
+        if c is not None and c.current is not None:
+            paths[c.current] = c.live
+        for name, node in self.n_compare.items():
+            xy = paths.get(name)
+            node.visible = xy is not None and len(xy) >= 2
+            if node.visible:
+                node.points = _polyline(np.asarray(xy), 0.0009).astype(np.float32)
+        self.n_compare_label.visible = c is not None and c.current is not None
+        if self.n_compare_label.visible:
+            i = c.settings.index(c.current)
+            self.n_compare_label.text = (
+                f"Compare H: {c.current}, {c.legend[i]} ({i + 1} of {len(c.settings)})"
+            )
