@@ -12,7 +12,8 @@ protocol's). A trial ends as the task says (within tolerance for the dwell);
 one still running `TRIAL_TIMEOUT` s after its start beep is aborted and its
 row says "not reached". Each row holds T and D (the task's) and the overshoot,
 the largest distance the tool went past the target along home -> target (as
-`app.experiment.overshoot`), and the path for the overlay.
+`app.experiment.overshoot`), and the path for the overlay. The task's results
+label these trials "C2 (Compare H)" and so on (`is_compare_trial`).
 
 The participant's arm: preset `arm` of scenes/arm.py with `feedforward` (the
 page passes the arm chosen in its panel), or the participant's own drawn arm
@@ -45,6 +46,7 @@ COUNTDOWN = 0.5  # each trial's countdown, s (the task's own is 3 s)
 SETTLE = 0.3  # sim time gripping the tool at rest at home before each countdown, s
 TRIAL_TIMEOUT = 5.0  # a trial still running this long after its start beep is aborted, s
 PATH_RATE = 200.0  # points per second of sim time kept of each path, Hz
+LABEL = " (Compare H)"  # appended to the setting's name in a comparison trial's result
 
 
 # ----------------------------------------------------------------- the pure parts
@@ -206,7 +208,8 @@ class Compare:
             self.participant = VirtualParticipant.from_seed(self.seed, self.index, **self._choice)
             self._new_path()
         elif action == "start":
-            world.start_trial(self.target, countdown=COUNTDOWN)
+            name = world.setting.name + LABEL
+            task.start_trial(world.t, self.target, label=name, countdown=COUNTDOWN)
         elif action == "record":
             r = task.results[-1]
             self._add_row(r.T, r.D, True)
@@ -301,6 +304,12 @@ def cancel(world, note: str = "") -> bool:
     world.task.abort()
     compare._end(world, "cancelled", note)
     return True
+
+
+def is_compare_trial(result) -> bool:
+    """Whether a `TrialResult` is one of a comparison's (the page keeps them out of its
+    Results table: they are in the comparison's own)."""
+    return result.setting.endswith(LABEL)
 
 
 def running(world) -> bool:

@@ -647,7 +647,7 @@ class Page:
             e_gain = E_GAINS[self.gui_e_gain.value] if v.device == "B" else 1.0
             forces, trail = self.gui_forces.value, self.gui_trail.value
             ws.draw_state(snap, v, forces=forces, trail=trail, e_gain=e_gain)
-            ws.draw_compare(v.compare)
+            ws.draw_compare(v.compare, wall)
             self._draw_compare_table(v.compare)
             if wall - self._last_status >= STATUS_PERIOD:
                 self._last_status = wall
@@ -702,6 +702,8 @@ class Page:
         seen = self._seen_results.get(v.key, 0)
         if len(v.results) > seen:
             for r in v.results[seen:]:
+                if compare.is_compare_trial(r):
+                    continue  # in the Compare H table, not here
                 row = self.results.add(v.experiment, r)
                 text = ", ".join(
                     f"{k} = {val:.3g} {u}"

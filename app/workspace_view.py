@@ -40,6 +40,7 @@ ARROW_MAX = 0.08  # longest arrow drawn (the hand's force is capped there), m
 ARROW_MIN = 0.004  # shorter arrows are not drawn (their head would dwarf them), m
 TRAIL_SECONDS = 2.0  # fading trail length, s
 TRAIL_STILL = 2e-4  # a trail spanning less than this is not drawn, m
+LIVE_PATH_PERIOD = 0.2  # wall time between redraws of a Compare H path as it grows, s
 BLUE, RED, ORANGE, GREEN = (30, 90, 255), (230, 30, 30), (255, 140, 0), (20, 160, 60)
 GREY, PURPLE, DARK = (120, 120, 120), (150, 60, 200), (60, 60, 60)
 BLACK = (0, 0, 0)
@@ -188,6 +189,7 @@ class Workspace:
             "/ws/compare/label", "", anchor="center-center", font_screen_scale=1.4, visible=False
         )
         self._compare_drawn: tuple | None = None
+        self._live_drawn = -math.inf
         arrow = {"shaft_radius": 0.0012, "head_radius": 0.0035, "head_length": 0.007}
         self.n_f = sc.add_arrows("/ws/f", np.zeros((1, 2, 3)) + 1e-4, ORANGE, **arrow)
         self.n_h = sc.add_arrows("/ws/h", np.zeros((1, 2, 3)) + 1e-4, GREEN, **arrow)
@@ -346,14 +348,18 @@ class Workspace:
         self.n_trail.points = pts
         self.n_trail.colors = colors
 
-    def draw_compare(self, c) -> None:
-        """The paths of a comparison (`app.compare.CompareView`, or None: nothing)."""
+    def draw_compare(self, c, wall: float = 0.0) -> None:
+        """The paths of a comparison (`app.compare.CompareView`, or None: nothing); the
+        running trial's path grows every LIVE_PATH_PERIOD s of `wall` time."""
         key = None
         if c is not None:
-            key = (c.serial, c.status, c.current, len(c.rows), len(c.live))
-        if key == self._compare_drawn:
+            key = (c.serial, c.status, c.current, len(c.rows))
+        if key == self._compare_drawn and (
+            c is None or c.current is None or wall - self._live_drawn < LIVE_PATH_PERIOD
+        ):
             return
         self._compare_drawn = key
+        self._live_drawn = wall
         paths = {} if c is None else {r.setting: r.path for r in c.rows}
         if c is not None and c.current is not None:
             paths[c.current] = c.live

@@ -97,7 +97,8 @@ def test_four_trials_same_target_finite_rows_and_the_page_state_back(arm):
     # One target for all, each trial its own setting, the task's results agree.
     results = w.results[-4:]
     assert {x.target for x in results} == {compare.TARGET}
-    assert [x.setting for x in results] == ["C0", "C1", "C2", "C3"]
+    assert [x.setting for x in results] == [f"{n} (Compare H)" for n in compare.SETTINGS]
+    assert all(compare.is_compare_trial(x) for x in results)
     assert [x.T for x in results] == [r.T for r in v.rows]
     # The 0.5 s countdown of each trial, and all four in well under 20 s of sim time.
     for x in results:
