@@ -134,6 +134,7 @@ class CompareView:
     legend: tuple[str, ...]  # per setting, e.g. "H = 0.1 s" or "no guidance"
     rows: tuple[CompareRow, ...]
     live: np.ndarray  # (n, 2) the running trial's path so far, m
+    rate: float  # path points per second of sim time from the reach's start, Hz
     home: tuple[float, float]
     target: tuple[float, float]
     arm: str  # the participant's arm, in words
@@ -188,6 +189,7 @@ class Compare:
         self._goal = tuple(task.targets[target])
         self._t0 = world.t
         self._t_end = math.nan
+        self._T = world.T
         self._decim = max(1, round(1.0 / (PATH_RATE * world.T)))
         self._new_path()
         self.participant: VirtualParticipant | None = None
@@ -270,6 +272,7 @@ class Compare:
             ),
             rows=tuple(self.rows),
             live=np.array(self._path, float).reshape(-1, 2),
+            rate=1.0 / (self._decim * self._T),
             home=self._home,
             target=self._goal,
             arm=self.arm,

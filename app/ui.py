@@ -55,8 +55,8 @@ from app import compare
 from app.autopilot import carry_arm, carry_over, disengage, engage, own_arm, set_own_arm
 from app.results import ResultsTable
 from app.session import Session, Snapshot
-from app.ui_plots import LivePlots
-from app.workspace_view import Workspace
+from app.ui_plots import ComparePlot, LivePlots
+from app.workspace_view import COMPARE_COLORS, Workspace
 from app.world_view import WorldView, build_world, five_bar_available
 from scenes.arm import (
     ARM_PRESETS,
@@ -392,6 +392,7 @@ class Page:
             )
             self.gui_compare_status = gui.add_markdown(COMPARE_HINT)
             self.gui_compare_table = gui.add_html("")
+            self.compare_plot = ComparePlot(gui, compare.SETTINGS, COMPARE_COLORS)
         self.gui_compare.on_click(lambda e: self._on_compare())
 
         with gui.add_folder("Guidance"):
@@ -416,16 +417,6 @@ class Page:
             self.gui_setting = gui.add_markdown("")
         self.gui_presets.on_click(lambda e: self._on_preset(e.target.value))
         self.gui_controller.on_update(self._on_controller)
-
-        with gui.add_folder("Live plots"):
-            self.plots = LivePlots(gui)
-
-        with gui.add_folder("Results"):
-            self.gui_results = gui.add_markdown(self.results.markdown())
-            self.gui_export = gui.add_button("Export CSV")
-            self.gui_clear = gui.add_button("Clear results")
-        self.gui_export.on_click(lambda e: self._export())
-        self.gui_clear.on_click(lambda e: self._clear_results())
 
         with gui.add_folder("Arm (the person)"):
             self.gui_arm_preset = gui.add_dropdown(
@@ -474,6 +465,16 @@ class Page:
                 "**+** pointer · grey ring hand · blue dot tool · purple proxy · "
                 "orange robot force f · green hand force h"
             )
+        with gui.add_folder("Live plots"):
+            self.plots = LivePlots(gui)
+
+        with gui.add_folder("Results"):
+            self.gui_results = gui.add_markdown(self.results.markdown())
+            self.gui_export = gui.add_button("Export CSV")
+            self.gui_clear = gui.add_button("Clear results")
+        self.gui_export.on_click(lambda e: self._export())
+        self.gui_clear.on_click(lambda e: self._clear_results())
+
         self.gui_audio = gui.add_html("")
 
     # ----------------------------------------------------------- callbacks (thin)
@@ -647,7 +648,8 @@ class Page:
             e_gain = E_GAINS[self.gui_e_gain.value] if v.device == "B" else 1.0
             forces, trail = self.gui_forces.value, self.gui_trail.value
             ws.draw_state(snap, v, forces=forces, trail=trail, e_gain=e_gain)
-            ws.draw_compare(v.compare, wall)
+            if ws.draw_compare(v.compare, wall) and v.compare is not None:
+                self.compare_plot.draw(v.compare, v.compare.rate)
             self._draw_compare_table(v.compare)
             if wall - self._last_status >= STATUS_PERIOD:
                 self._last_status = wall
@@ -779,7 +781,10 @@ class Page:
             i = c.settings.index(c.current) if c.current in c.settings else len(c.rows)
             text = f"Running **{c.current}** ({i + 1} of {len(c.settings)}), {c.arm}."
         elif c.status == "done":
-            text = f"Done in {c.duration:.1f} s, {c.arm}: the paths are drawn in the workspace."
+            text = (
+                f"Done in {c.duration:.1f} s, {c.arm}: the paths in the workspace, "
+                "the approach in the plot."
+            )
         else:
             text = f"Stopped after {len(c.rows)} of {len(c.settings)} ({c.note})."
         self.gui_compare_status.content = text
@@ -788,8 +793,6 @@ class Page:
 def compare_table(c) -> str:
     """HTML table of a comparison (`app.compare.CompareView`): legend swatch, setting,
     T (s), D (mm), overshoot (mm); a row per setting, "..." until it is run."""
-    from app.workspace_view import COMPARE_COLORS
-
     done = {r.setting: r for r in c.rows}
     head = "".join(
         f'<th style="text-align:{a};padding:1px 5px">{h}</th>'

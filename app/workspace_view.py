@@ -348,16 +348,17 @@ class Workspace:
         self.n_trail.points = pts
         self.n_trail.colors = colors
 
-    def draw_compare(self, c, wall: float = 0.0) -> None:
+    def draw_compare(self, c, wall: float = 0.0) -> bool:
         """The paths of a comparison (`app.compare.CompareView`, or None: nothing); the
-        running trial's path grows every LIVE_PATH_PERIOD s of `wall` time."""
+        running trial's path grows every LIVE_PATH_PERIOD s of `wall` time. True if
+        anything was redrawn."""
         key = None
         if c is not None:
             key = (c.serial, c.status, c.current, len(c.rows))
         if key == self._compare_drawn and (
             c is None or c.current is None or wall - self._live_drawn < LIVE_PATH_PERIOD
         ):
-            return
+            return False
         self._compare_drawn = key
         self._live_drawn = wall
         paths = {} if c is None else {r.setting: r.path for r in c.rows}
@@ -374,3 +375,4 @@ class Workspace:
             self.n_compare_label.text = (
                 f"Compare H: {c.current}, {c.legend[i]} ({i + 1} of {len(c.settings)})"
             )
+        return True

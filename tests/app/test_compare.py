@@ -110,6 +110,7 @@ def test_four_trials_same_target_finite_rows_and_the_page_state_back(arm):
     assert w.driver is None and not w.hand.gripping
     assert math.dist(w.device.position(), w.task.home) < 1e-9
     assert v.arm == ("arm normal" if arm else "the participant's own arm")
+    assert v.rate == pytest.approx(compare.PATH_RATE)  # 8 samples of 1/1600 s a point
 
 
 def test_overshoot_is_the_experiments_overshoot_of_the_reach():

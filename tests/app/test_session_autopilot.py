@@ -117,3 +117,32 @@ def test_bad_autopilot_parameters():
         Autopilot(delay=-1.0)
     with pytest.raises(ValueError, match="timeout"):
         Autopilot(timeout=0.0)
+
+
+def test_the_persons_own_arm_is_kept_apart_from_the_participants():
+    from dataclasses import replace
+
+    from app.autopilot import carry_arm, own_arm, set_own_arm
+    from scenes.arm import arm_preset
+
+    w = build_world("B", "positioning")
+    mine = w.hand.params
+    engage(w)
+    w.run(20)
+    assert w.hand.params != mine and own_arm(w) == mine  # the participant grips now
+    stiff = arm_preset("stiff", "B")
+    set_own_arm(w, stiff)  # the panel, while the autopilot drives
+    assert own_arm(w) == stiff and w.hand.params != stiff
+    disengage(w)
+    assert w.hand.params == stiff  # what the person comes back to
+    # A new world: the same arm; a new device: with that device's grip.
+    same = build_world("B", "tracking")
+    carry_arm(w, same)
+    assert same.hand.params == stiff
+    a = build_world("A", "positioning")
+    carry_arm(w, a)
+    assert a.hand.params == arm_preset("stiff", "A")
+    custom = replace(stiff, mass=1.9, feedforward=False)
+    set_own_arm(w, custom)
+    carry_arm(w, a)
+    assert a.hand.params == replace(arm_preset("stiff", "A"), mass=1.9, feedforward=False)

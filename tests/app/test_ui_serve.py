@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import base64
 import csv
 import io
 import math
@@ -15,6 +16,7 @@ import urllib.request
 import wave
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from app.results import ResultsTable
@@ -137,3 +139,56 @@ def test_serve_with_record_writes_an_rrd_per_tab(tmp_path):
     finally:
         server.stop()
     assert attach_telemetry(server, SimpleNamespace(record=None, rerun="off")) is None
+
+
+def test_force_sound_follows_the_force_and_is_silent_when_it_hardly_pushes():
+    from app.ui import SOUND_LEVELS, force_level, force_tone, tone_step
+    from scenes.presets import get_setting
+    from scenes.sample import Sample
+
+    def sample(fx, tau=(math.nan, math.nan)):
+        return Sample(0.0, *[0.0] * 8, fx, 0.0, 0.0, 0.0, *tau, 0.0)
+
+    b, a = get_setting("B", "C2"), get_setting("A", "C2", "I")
+    assert force_level(sample(0.5), b) == 0.5 and force_level(sample(3.0), b) == 1.0
+    assert force_level(sample(0.0, (3.5, -7.0)), a) == 1.0  # eq. 16: max|tau_i| / F_tau
+    assert force_level(sample(1.0), get_setting("B", "C0")) == 0.0  # F = 0: no guidance
+    assert force_level(None, b) == 0.0 and force_level(sample(1.0), None) == 0.0
+    assert tone_step(0.0) == tone_step(0.04) == 0 and tone_step(math.nan) == 0
+    assert tone_step(0.06) == 1 and tone_step(1.0) == SOUND_LEVELS
+    steps = [tone_step(x / 100) for x in range(5, 101)]
+    assert steps == sorted(steps)  # louder and higher with the force
+
+    def pcm(step):
+        with wave.open(io.BytesIO(base64.b64decode(force_tone(step)))) as w:
+            return np.frombuffer(w.readframes(w.getnframes()), np.uint8)
+
+    assert np.ptp(pcm(SOUND_LEVELS)) > 2 * np.ptp(pcm(1))
+
+
+def test_arm_fields_widen_the_cited_ranges_and_the_arm_line_says_it():
+    from app.ui import ARM_FIELDS, PAGE_SPAN, arm_line
+    from scenes.arm import ARM_RANGES, arm_preset
+
+    for name in ("mass", "stiffness"):
+        lo, hi, unit, _ = ARM_RANGES[name]
+        assert ARM_FIELDS[name][1:4] == (unit, lo / PAGE_SPAN, hi * PAGE_SPAN)
+    assert ARM_FIELDS["stiffness"][2] > 0  # k_a > 0 (ArmParams)
+    line = arm_line(arm_preset("normal", "B"))
+    assert "2.6 Hz" in line and "damping ratio 0.20" in line and "2.5 mm" in line
+    assert "rigid" in arm_line(arm_preset("rigid", "B"))
+
+
+def test_compare_table_has_a_row_per_setting_with_its_numbers():
+    from app import compare
+    from app.ui import compare_table
+
+    w = build_world("B", "positioning")
+    c = compare.start(w, arm="normal")
+    while w.driver is c and len(c.rows) < 2:
+        w.step()
+    html = compare_table(compare.view(w))
+    assert html.count("<tr data-setting=") == 4
+    r = c.rows[1]
+    assert f"{r.T:.2f}" in html and f"{r.D * 1e3:.1f}" in html and "C1 (H = 0.5 s)" in html
+    assert "..." in html  # C2 running

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import time
 
+import numpy as np
 import pytest
 
 from app.workspace_view import Z_HAND, Z_POINTER, Z_PROXY, Z_TOOL
@@ -111,6 +112,8 @@ def test_compare_h_runs_end_to_end_and_a_drag_cancels_it(browser, demo):
         "window.__viserMutable.nodeRefFromName['/ws/compare/' + n].visible)"
     )
     assert shown == [True, True, True, True]
+    t, *ys = tab.page.compare_plot.gui_plot.data  # the approach, one series per setting
+    assert len(ys) == 4 and all(np.isfinite(y).sum() > 50 for y in ys)
 
     # Again, and a drag takes over: cancelled cleanly, the rows so far kept.
     page.get_by_role("button", name="Compare H (C0, C1, C2, C3)").click()
