@@ -698,7 +698,8 @@ class Page:
             self.gui_arm_preset.value = preset
             self.gui_feedforward.value = bool(arm.feedforward)
             self.gui_arm_line.content = arm_line(arm)
-        self.gui_e_gain.visible = v.device == "B"
+        if self.gui_e_gain.visible != (v.device == "B"):  # the magnified e: device B only
+            self.gui_e_gain.visible = v.device == "B"
 
     def _collect_results(self, v: WorldView) -> None:
         seen = self._seen_results.get(v.key, 0)
