@@ -102,6 +102,36 @@ def carry_over(old, new) -> None:
         engage(new, pilot.seed, pilot.index)
 
 
+def own_arm(world):
+    """The person's own arm (`ArmParams`): the hand's, or, while a driver holds the
+    grip with its participant's arm, the one that driver restores."""
+    kept = getattr(world.driver, "hand_params", None)
+    return kept if kept is not None else world.hand.params
+
+
+def set_own_arm(world, params) -> None:
+    """Make `params` the person's own arm (a session command): the hand's now, or, while
+    a driver holds the grip, the one it restores when it lets go."""
+    if getattr(world.driver, "hand_params", None) is not None:
+        world.driver.hand_params = params
+    else:
+        world.hand.params = params
+
+
+def carry_arm(old, new) -> None:
+    """`new` replaces `old`: the person's own arm goes along, with the grip of `new`'s
+    device if that changed (device A's handle is gripped harder: `scenes.arm.GRIPS`).
+    Call before `carry_over`, which keeps the arm as the one to restore."""
+    from dataclasses import replace
+
+    from scenes.arm import GRIPS
+
+    arm = own_arm(old)
+    if new.device.name != old.device.name:
+        arm = replace(arm, **GRIPS[new.device.name])
+    new.hand.params = arm
+
+
 def engaged(world) -> bool:
     """Whether the autopilot drives `world`."""
     return isinstance(getattr(world, "driver", None), Autopilot)
