@@ -1,8 +1,10 @@
 """`haptic-guide serve`: the interactive web demonstrator (Contract 2).
 
-    haptic-guide serve [--host 127.0.0.1] [--port 8080] [--scene NAME]
+    haptic-guide serve [--host 127.0.0.1] [--port 8080|0|auto] [--scene NAME]
                        [--setting C2] [--record PATH.rrd] [--rerun web|spawn|off]
-                       [--recordings DIR]
+                       [--recordings DIR] [--token TOKEN] [--max-sessions N]
+                       [--max-sessions-per-address N] [--idle-pause S] [--idle-timeout S]
+                       [--max-recording-mb MB] [--recordings-budget-mb MB]
 
 One viser server; every browser tab is a client with its own `Session` (a
 world stepped in real time on its own thread), its own scene and GUI
@@ -16,11 +18,19 @@ goes): the telemetry layer attaches its recorder there (`--record`,
 tab n writes `tabN-YYYYmmdd-HHMMSS.rrd` files to `--recordings DIR` (default
 `recordings/` in the current folder, created on first use); a tab that closes
 closes its file.
+
+The front door (`app.front_door`) refuses requests from other origins and, on a
+non-loopback `--host` (or with `--token`), without the join token. Sessions are
+bounded (`app.capacity`): a tab over `--max-sessions` or the per-address limit
+gets a "server full" message and no session; a session without input pauses
+after `--idle-pause` s and is freed after `--idle-timeout` s (the tab can start
+a fresh one). A taken `--port` is an error (exit 2) unless `--port 0` / `auto`.
 """
 
 from __future__ import annotations
 
 import argparse
+import asyncio
 import itertools
 import logging
 import os
@@ -34,7 +44,16 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from app.capacity import (
+    DEFAULT_IDLE_FREE_S,
+    DEFAULT_IDLE_PAUSE_S,
+    DEFAULT_MAX_PER_ADDRESS,
+    DEFAULT_MAX_SESSIONS,
+    Limits,
+    minutes,
+)
 from app.paths import recordings_dir, rrd_output
+from app.tab_record import DEFAULT_BUDGET_BYTES, DEFAULT_MAX_BYTES
 
 if TYPE_CHECKING:  # viser is imported when serving, not when the CLI parses arguments
     import viser
@@ -55,6 +74,8 @@ SCENES = {
 }
 DEFAULT_SCENE = "positioning"
 DEFAULT_RECORDINGS = "recordings"  # the Record toggle's folder, under the current directory
+HOUSEKEEPING_PERIOD = 1.0  # wall time between idle checks, s
+MB = 1_000_000  # bytes per MB of the recording flags
 
 
 class TabApp:
@@ -69,6 +90,9 @@ class TabApp:
         seed: int = 0,
         recordings: str | os.PathLike[str] | None = DEFAULT_RECORDINGS,
         number: int = 1,
+        *,
+        max_recording_bytes: int = DEFAULT_MAX_BYTES,
+        recordings_budget_bytes: int = DEFAULT_BUDGET_BYTES,
     ) -> None:
         from app.session import Session
         from app.tab_record import TabRecorder
@@ -91,6 +115,9 @@ class TabApp:
                 scene=self._scene,
                 on_status=self.page.show_recording,
                 on_error=self.page.record_failed,
+                on_capped=self.page.record_stopped,
+                max_bytes=max_recording_bytes,
+                budget_bytes=recordings_budget_bytes,
             )
             self.page.on_record = self.recorder.want
         self._stop = threading.Event()
@@ -99,14 +126,52 @@ class TabApp:
         )
         self.refresh_errors = 0
         self.on_error: Callable[[str], None] | None = None  # called with each traceback
+        self.idle_paused = False  # paused by the idle timeout (not by the Pause box)
+        self.page.on_input = self._wake
 
     def start(self) -> TabApp:
         url = getattr(self, "rerun_url", None)  # set by the telemetry hook, if any
-        if url:
+        ready = getattr(self, "rerun_ready", None)  # waits for the viewer to answer
+        note = getattr(self, "rerun_note", None)  # why there is no link
+        if url and ready is not None:
+            threading.Thread(target=self._link_when_ready, args=(url, ready), daemon=True).start()
+        elif url:
             self.page.show_link("Live plots in rerun", url)
+        elif note:
+            self.page.show_note(note)
         self.session.start()
         self._thread.start()
         return self
+
+    def _link_when_ready(self, url: str, ready: Callable[[], str | None]) -> None:
+        """Show the rerun link once the viewer answers, else one line why not."""
+        why = ready()
+        if why is None:
+            self.page.show_link("Live plots in rerun", url)
+        else:
+            self.page.show_note(f"Live plots in rerun: not available ({why})")
+
+    def idle_check(self, now: float, limits: Limits) -> str:
+        """Pause after `limits.idle_pause_s` without input; returns the idle state
+        ("active", "paused" or "free": the server then frees the tab)."""
+        idle = now - self.page.last_input
+        state = limits.idle_state(idle)
+        if state == "paused" and not self.idle_paused:
+            self.idle_paused = True
+            self.session.pause(True)
+            self.page.show_note(
+                f"**Paused:** no input for {minutes(limits.idle_pause_s)}. Any input resumes"
+                + (f"; after {minutes(limits.idle_free_s)} the session is freed." if
+                   limits.idle_free_s else ".")
+            )  # fmt: skip
+        return state
+
+    def _wake(self) -> None:
+        """Input arrived: undo an idle pause (the Pause box keeps its own say)."""
+        if self.idle_paused:
+            self.idle_paused = False
+            self.session.pause(bool(self.page.gui_pause.value))
+            self.page.show_note("Resumed.")
 
     def _scene(self) -> str:
         """The scene logged with a recording: the tab's device/task as of now."""
@@ -143,7 +208,13 @@ class TabApp:
 
 
 class DemoServer:
-    """The viser server and its tabs. `stop()` closes everything."""
+    """The viser server and its tabs. `stop()` closes everything.
+
+    port 0: a free port picked by the OS; a taken port raises
+    `app.front_door.PortInUse` unless next_free_port. token: the join token
+    (None: none needed on loopback; a random one is made for a non-loopback
+    host). limits: sessions in all, per address, idle pause / free.
+    """
 
     def __init__(
         self,
@@ -153,9 +224,14 @@ class DemoServer:
         setting: str = "C2",
         verbose: bool = True,
         recordings: str | os.PathLike[str] | None = DEFAULT_RECORDINGS,
+        *,
+        token: str | None = None,
+        next_free_port: bool = False,
+        limits: Limits | None = None,
+        max_recording_bytes: int = DEFAULT_MAX_BYTES,
+        recordings_budget_bytes: int = DEFAULT_BUDGET_BYTES,
     ) -> None:
-        import viser
-
+        from app.front_door import FrontDoor, is_loopback, new_token, start_viser
         from app.workspace_view import CAMERA_FOV, camera_height, workspace_frame
         from app.world_view import build_world, view_of
         from scenes.presets import experiment_for, get_setting
@@ -165,6 +241,13 @@ class DemoServer:
         self.device, self.task = SCENES[scene]
         get_setting(self.device, setting, experiment_for(self.device, self.task))  # validate
         self.setting = setting
+        self.limits = limits or Limits()
+        for name, n in (("max_recording_bytes", max_recording_bytes),
+                        ("recordings_budget_bytes", recordings_budget_bytes)):  # fmt: skip
+            if not (isinstance(n, int) and n > 0):
+                raise ValueError(f"{name} must be > 0 bytes, got {n!r}")
+        self.max_recording_bytes = max_recording_bytes
+        self.recordings_budget_bytes = recordings_budget_bytes
         # The Record toggle's folder (None: no toggle), fixed now against the current folder.
         self.recordings = Path(recordings).expanduser().absolute() if recordings else None
         self._tab_numbers = itertools.count(1)
@@ -174,12 +257,22 @@ class DemoServer:
         # A tab that closes mid-refresh gets one last frame queued on its dead
         # connection; viser warns, nothing is wrong.
         warnings.filterwarnings("ignore", message="Queued a .* on a closed connection")
+        quiet_bad_messages()
         self.tabs: dict[int, TabApp] = {}
+        self.addresses: dict[int, str | None] = {}  # client id -> address, per admitted session
+        self.refused: dict[int, str] = {}  # client id -> why it got no session
+        self.freed: dict[int, viser.ClientHandle] = {}  # tabs whose idle session was freed
         self.errors: list[str] = []  # page refresh tracebacks of all tabs (for tests)
         self.session_hooks: list[Callable[[TabApp], None]] = []
         self.close_hooks: list[Callable[[TabApp], None]] = []
         self._lock = threading.Lock()
-        self.viser = viser.ViserServer(host=host, port=port, label="haptic-guide", verbose=verbose)
+        self.loopback = is_loopback(host)
+        if token is None and not self.loopback:
+            token = new_token()
+        self.door = FrontDoor(host, token)
+        self.viser = start_viser(
+            self.door, port, next_free_port=next_free_port, label="haptic-guide", verbose=verbose
+        )
         self.viser.scene.configure_environment_map(None)
         (cx, cy), extent = workspace_frame(view_of(build_world(self.device, self.task, setting)))
         cam = self.viser.initial_camera  # straight down on the first world of every tab
@@ -187,19 +280,66 @@ class DemoServer:
         cam.fov = CAMERA_FOV
         cam.position = (cx, cy, camera_height(extent))
         cam.look_at = (cx, cy, 0.0)
-        self.viser.on_client_connect(self._connect)
+        self.viser.on_client_connect(self._on_connect)
         self.viser.on_client_disconnect(self._disconnect)
+        self._stopping = threading.Event()
+        self._housekeeper = threading.Thread(target=self._housekeeping, daemon=True)
+        self._housekeeper.start()
 
     @property
     def port(self) -> int:
         return self.viser.get_port()
 
     @property
-    def url(self) -> str:
-        host = self.viser.get_host()
-        return f"http://{'127.0.0.1' if host in ('0.0.0.0', '') else host}:{self.port}"
+    def token(self) -> str | None:
+        return self.door.token
 
-    def _connect(self, client: viser.ClientHandle) -> None:
+    @property
+    def url(self) -> str:
+        """The address to open (with `?token=` when one is needed). For a wildcard
+        bind, this machine's host name."""
+        import socket
+
+        from app.viewer import url_host
+
+        host = self.viser.get_host()
+        if host in ("0.0.0.0", "::", ""):
+            host = socket.gethostname()
+        base = f"http://{url_host(host)}:{self.port}"
+        return f"{base}/?token={self.token}" if self.token else base
+
+    @property
+    def local_url(self) -> str:
+        """The address on this machine (loopback for wildcard binds), with the token."""
+        from app.viewer import url_host
+
+        host = self.viser.get_host()
+        host = {"0.0.0.0": "127.0.0.1", "::": "::1", "": "127.0.0.1"}.get(host, host)
+        base = f"http://{url_host(host)}:{self.port}"
+        return f"{base}/?token={self.token}" if self.token else base
+
+    async def _on_connect(self, client: viser.ClientHandle) -> None:
+        """viser's connect callback, on its event loop: note the websocket's address
+        (the front door's `CONNECTION`), then admit the tab on a worker thread."""
+        from app.front_door import CONNECTION
+
+        peer = getattr(CONNECTION.get(), "remote_address", None)
+        address = str(peer[0]) if peer else None
+        asyncio.get_running_loop().run_in_executor(None, self._connect, client, address)
+
+    def _connect(self, client: viser.ClientHandle, address: str | None = None) -> None:
+        cid = client.client_id
+        with self._lock:
+            reason = self.limits.refusal(address, self.addresses.values())
+            if reason is None:
+                self.addresses[cid] = address  # the slot is taken from now on
+            else:
+                self.refused[cid] = reason
+        if reason is not None:
+            log.warning("tab %s from %s: no session: %s", cid, address, reason)
+            _tell(client, f"**{reason[0].upper()}{reason[1:]}.** This tab gets no session; "
+                  "close another tab or try again later (reload the page).")  # fmt: skip
+            return
         try:
             tab = TabApp(
                 client,
@@ -208,31 +348,92 @@ class DemoServer:
                 self.setting,
                 recordings=self.recordings,
                 number=next(self._tab_numbers),
+                max_recording_bytes=self.max_recording_bytes,
+                recordings_budget_bytes=self.recordings_budget_bytes,
             )
             tab.on_error = self.errors.append
             with self._lock:
-                self.tabs[client.client_id] = tab
+                self.tabs[cid] = tab
             for hook in self.session_hooks:
                 hook(tab)
             tab.start()
         except Exception:
-            log.exception("tab %s: could not start a session", client.client_id)
+            with self._lock:
+                self.addresses.pop(cid, None)
+            log.exception("tab %s: could not start a session", cid)
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
         with self._lock:
-            tab = self.tabs.pop(client.client_id, None)
+            self.refused.pop(client.client_id, None)
+            self.freed.pop(client.client_id, None)
+        self._close_tab(client.client_id)
+
+    def _close_tab(self, cid: int) -> TabApp | None:
+        with self._lock:
+            tab = self.tabs.pop(cid, None)
+            self.addresses.pop(cid, None)
         if tab is None:
-            return
+            return None
         for hook in self.close_hooks:
             try:
                 hook(tab)
             except Exception:
-                log.exception("tab %s: close hook failed", client.client_id)
+                log.exception("tab %s: close hook failed", cid)
         tab.close()
+        return tab
+
+    def _housekeeping(self) -> None:
+        """Every second: pause idle sessions, free those idle for too long."""
+        while not self._stopping.wait(HOUSEKEEPING_PERIOD):
+            now = time.monotonic()
+            with self._lock:
+                tabs = list(self.tabs.items())
+            for cid, tab in tabs:
+                try:
+                    if tab.idle_check(now, self.limits) == "free":
+                        self.free(cid)
+                except Exception:
+                    log.exception("tab %s: idle check failed", cid)
+
+    def free(self, cid: int) -> None:
+        """Free a tab's session (idle too long); the tab keeps a button for a fresh one."""
+        address = self.addresses.get(cid)
+        tab = self._close_tab(cid)
+        if tab is None:
+            return
+        client = tab.client
+        log.info("tab %s: session freed after %s without input", cid,
+                 minutes(self.limits.idle_free_s))  # fmt: skip
+        try:
+            client.scene.reset()
+            client.gui.reset()
+            _tell(client, f"**Session freed:** no input for {minutes(self.limits.idle_free_s)}.")
+            button = client.gui.add_button("Start a fresh session", color="green")
+        except Exception:  # the tab went away meanwhile
+            return
+        with self._lock:
+            self.freed[cid] = client
+
+        def fresh(_event) -> None:
+            with self._lock:
+                if self.freed.pop(cid, None) is None:
+                    return  # already restarted
+            client.gui.reset()
+            self._connect(client, address)
+            tab = self.tabs.get(cid)
+            if tab is not None:
+                tab.page.show_note(
+                    "A fresh session: the previous one was freed after "
+                    f"{minutes(self.limits.idle_free_s)} without input."
+                )
+
+        button.on_click(fresh)
 
     def stop(self) -> None:
+        self._stopping.set()
         with self._lock:
             tabs, self.tabs = list(self.tabs.values()), {}
+            self.addresses.clear()
         for tab in tabs:
             for hook in self.close_hooks:
                 try:
@@ -241,6 +442,51 @@ class DemoServer:
                     log.exception("close hook failed")
             tab.close()
         self.viser.stop()
+
+
+def _tell(client: viser.ClientHandle, markdown: str) -> None:
+    """A message at the top of a tab that has no session."""
+    try:
+        client.gui.configure_theme(control_width="medium", show_logo=False)
+        client.gui.add_markdown(markdown)
+    except Exception:  # the tab went away meanwhile
+        log.debug("could not tell tab %s: %s", client.client_id, markdown)
+
+
+class _OneLine(logging.Filter):
+    """Bad client messages: one line each (no traceback), at most one a second."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._last = 0.0
+        self._quiet = 0
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if not record.exc_info:
+            return True
+        exc = record.exc_info[1]
+        now = time.monotonic()
+        if now - self._last < 1.0:
+            self._quiet += 1
+            return False
+        more = f" (+{self._quiet} more)" if self._quiet else ""
+        self._last, self._quiet = now, 0
+        record.msg = f"{record.getMessage()}: {type(exc).__name__}: {exc}"[:300] + more
+        record.args = ()
+        record.exc_info = record.exc_text = None
+        return True
+
+
+_ONE_LINE = _OneLine()
+
+
+def quiet_bad_messages() -> None:
+    """websockets logs each connection a bad message broke with a traceback:
+    make it one rate-limited line (idempotent)."""
+    for name in ("websockets.server", "websockets"):
+        logger = logging.getLogger(name)
+        if _ONE_LINE not in logger.filters:
+            logger.addFilter(_ONE_LINE)
 
 
 # ----------------------------------------------------------------- the CLI
@@ -253,8 +499,43 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="open the interactive guidance demonstrator in the browser",
         description="Serve the web demonstrator: drag the guided tool, feel PSMC.",
     )
-    p.add_argument("--host", default="127.0.0.1", help="bind address (default 127.0.0.1)")
-    p.add_argument("--port", type=_port, default=8080, help="port 1-65535 (default 8080)")
+    p.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="bind address (default 127.0.0.1). Anything but loopback (e.g. 0.0.0.0 for a "
+        "classroom) also needs the join token, printed in the URL",
+    )
+    p.add_argument(
+        "--port",
+        type=_port,
+        default=8080,
+        help="port 1-65535 (default 8080; taken: an error); 0: a free port picked by the "
+        "system; auto: the first free port from 8080 up",
+    )
+    p.add_argument(
+        "--token",
+        default=None,
+        help="join token (default: none on loopback, a random one otherwise); "
+        "given, it is needed on loopback too",
+    )
+    p.add_argument("--max-sessions", type=_count, default=DEFAULT_MAX_SESSIONS, metavar="N",
+                   help=f"sessions at once (default {DEFAULT_MAX_SESSIONS}, from "
+                   "benchmarks/serve_sessions.py; see README)")  # fmt: skip
+    p.add_argument("--max-sessions-per-address", type=_count, default=DEFAULT_MAX_PER_ADDRESS,
+                   metavar="N", help="sessions from one client address "
+                   f"(default {DEFAULT_MAX_PER_ADDRESS})")  # fmt: skip
+    p.add_argument("--idle-pause", type=_seconds, default=DEFAULT_IDLE_PAUSE_S, metavar="S",
+                   help="pause a session after S s without input "
+                   f"(default {DEFAULT_IDLE_PAUSE_S:g}; 0: never)")  # fmt: skip
+    p.add_argument("--idle-timeout", type=_seconds, default=DEFAULT_IDLE_FREE_S, metavar="S",
+                   help="free a session after S s without input "
+                   f"(default {DEFAULT_IDLE_FREE_S:g}; 0: never)")  # fmt: skip
+    p.add_argument("--max-recording-mb", type=_megabytes, default=DEFAULT_MAX_BYTES / MB,
+                   metavar="MB", help="size cap of one Record-toggle recording "
+                   f"(default {DEFAULT_MAX_BYTES / MB:g} MB)")  # fmt: skip
+    p.add_argument("--recordings-budget-mb", type=_megabytes, default=DEFAULT_BUDGET_BYTES / MB,
+                   metavar="MB", help="all .rrd files in the recordings folder together "
+                   f"(default {DEFAULT_BUDGET_BYTES / MB:g} MB)")  # fmt: skip
     p.add_argument(
         "--scene",
         default=DEFAULT_SCENE,
@@ -285,15 +566,51 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
-def _port(text: str) -> int:
-    """argparse type: a TCP port number 1-65535."""
+def _port(text: str) -> int | str:
+    """argparse type: a TCP port number 1-65535, 0 (the system picks) or "auto"."""
+    if text.strip().lower() == "auto":
+        return "auto"
     try:
         port = int(text)
     except ValueError:
         port = -1
-    if not 1 <= port <= 65535:
-        raise argparse.ArgumentTypeError(f"must be a whole number 1-65535, got {text!r}")
+    if not 0 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"must be a whole number 0-65535 or auto, got {text!r}")
     return port
+
+
+def _count(text: str) -> int:
+    """argparse type: a whole number >= 1."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
+    return n
+
+
+def _seconds(text: str) -> float:
+    """argparse type: seconds >= 0 (0: off), as typed (6e2, 1/2 too)."""
+    from app.numbers import parse_number
+
+    try:
+        return parse_number(text, "the time", "s", 0.0, 1e7)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _megabytes(text: str) -> float:
+    """argparse type: a size in MB > 0."""
+    from app.numbers import parse_number
+
+    try:
+        mb = parse_number(text, "the size", "MB", 0.0, 1e9)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    if mb * MB < 1:
+        raise argparse.ArgumentTypeError(f"the size must be > 0 MB, got {text!r}")
+    return mb
 
 
 def attach_telemetry(server: DemoServer, args: argparse.Namespace) -> Callable[[], None] | None:
@@ -312,22 +629,40 @@ def attach_telemetry(server: DemoServer, args: argparse.Namespace) -> Callable[[
 def run(args: argparse.Namespace) -> int:
     """Serve until Ctrl-C or SIGTERM. Returns the exit status."""
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    port = getattr(args, "port", 8080)
     try:
+        limits = Limits(
+            max_sessions=getattr(args, "max_sessions", DEFAULT_MAX_SESSIONS),
+            max_per_address=getattr(args, "max_sessions_per_address", DEFAULT_MAX_PER_ADDRESS),
+            idle_pause_s=getattr(args, "idle_pause", DEFAULT_IDLE_PAUSE_S),
+            idle_free_s=getattr(args, "idle_timeout", DEFAULT_IDLE_FREE_S),
+        )
         server = DemoServer(
             args.host,
-            args.port,
+            8080 if port == "auto" else port,
             args.scene,
             args.setting,
             verbose=False,
             recordings=getattr(args, "recordings", None) or DEFAULT_RECORDINGS,
+            token=getattr(args, "token", None) or None,
+            next_free_port=port == "auto",
+            limits=limits,
+            max_recording_bytes=round(
+                getattr(args, "max_recording_mb", DEFAULT_MAX_BYTES / MB) * MB
+            ),
+            recordings_budget_bytes=round(
+                getattr(args, "recordings_budget_mb", DEFAULT_BUDGET_BYTES / MB) * MB
+            ),
         )
     except (ValueError, OSError) as exc:
-        print(f"haptic-guide serve: {exc}")
+        print(f"haptic-guide serve: error: {exc}", file=sys.stderr, flush=True)
         return 2
     close_telemetry = attach_telemetry(server, args)
     done = threading.Event()
     previous = signal.signal(signal.SIGTERM, lambda *_: done.set())
     print(f"haptic-guide: open {server.url} in a browser (Ctrl-C to stop)", flush=True)
+    if server.url != server.local_url:
+        print(f"haptic-guide: on this machine: {server.local_url}", flush=True)
     try:
         while not done.wait(0.5):
             pass

@@ -182,7 +182,8 @@ class Telemetry:
             )
             self._flusher.start()
         if live == "web":
-            self.viewer_url = shared_web_viewer(host=host, web_port=web_port).url_for(self.grpc_uri)
+            self.viewer = shared_web_viewer(host=host, web_port=web_port)
+            self.viewer_url = self.viewer.url_for(self.grpc_uri)
         elif live == "spawn":
             self.viewer = start_native_viewer(self.grpc_uri)
 

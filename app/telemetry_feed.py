@@ -147,6 +147,16 @@ def attach_to_server(
     live = {"web": "web", "spawn": "spawn", "off": "off"}[getattr(args, "rerun", "off") or "off"]
     if record is None and live == "off":
         return None
+    note = None
+    if live != "off" and not getattr(server, "loopback", True):
+        # rerun's viewer and gRPC server have no join token or Origin check: never
+        # open them to the network, and never link a student to their own 127.0.0.1.
+        live = "off"
+        note = ("Live plots in rerun: not offered on a classroom network (the rerun viewer "
+                "has no join token); use Record and `haptic-guide review` instead.")  # fmt: skip
+    if record is None and live == "off":
+        server.session_hooks.append(lambda tab: setattr(tab, "rerun_note", note))
+        return lambda: None
     base = Path(record) if record is not None else None
     lock = threading.Lock()
     open_: dict[int, Telemetry] = {}
@@ -167,6 +177,9 @@ def attach_to_server(
         session.add_listener(WorldFeed(tel, lambda: session.world, scene=scene))
         tab.telemetry = tel
         tab.rerun_url = tel.viewer_url
+        tab.rerun_note = note
+        if tel.viewer is not None and tel.viewer_url:
+            tab.rerun_ready = tel.viewer.wait_ready  # the link only once the viewer answers
         with lock:
             open_[id(tab)] = tel
         where = ", ".join(x for x in (str(path) if path else "", tel.viewer_url or "") if x)

@@ -32,6 +32,7 @@ import base64
 import io
 import logging
 import math
+import time
 import wave
 from collections.abc import Callable
 from concurrent.futures import Future
@@ -40,6 +41,7 @@ import numpy as np
 import viser
 
 from app.autopilot import carry_over, disengage, engage
+from app.numbers import NumberField
 from app.results import ResultsTable
 from app.session import Session, Snapshot
 from app.ui_plots import LivePlots
@@ -49,7 +51,7 @@ from app.world_view import WorldView, build_world, five_bar_available
 log = logging.getLogger(__name__)
 
 # What the controls accept: (unit, low, high, step). Values outside get a
-# visible message and change nothing.
+# visible message and change nothing. Typed values are parsed by app/numbers.py.
 RANGES: dict[str, tuple[str, float, float, float]] = {
     "K": ("N/m", 1e-3, 1e6, 1.0),
     "B": ("N s/m", 0.0, 1e5, 0.1),
@@ -140,17 +142,37 @@ class Page:
         self._error_shown: str | None = None
         self._closed = False
         self.on_record: Callable[[bool], None] | None = None  # the Record toggle (set by serve)
+        self.on_input: Callable[[], None] | None = None  # called on any input (set by serve)
+        self.last_input = time.monotonic()  # wall time of the last input from this tab
+        self.number_fields: list[NumberField] = []  # every numeric field (settled each refresh)
         self.workspace = Workspace(client)
         self._floor_grab = False
         self.workspace.n_floor.on_drag(self._on_drag_floor)
         self.workspace.n_grab.on_drag(self._on_drag)
         self.workspace.n_pd_grab.on_drag(self._on_drag_target)
         self._build_panel()
+        client.camera.on_update(lambda _camera: self.touch())
+
+    def touch(self) -> None:
+        """Input from this tab: it is not idle."""
+        self.last_input = time.monotonic()
+        if self.on_input is not None and not self._closed:
+            self.on_input()
+
+    def number_field(self, label: str, name: str, unit: str, lo: float, hi: float,
+                     on_value: Callable[[float], None]) -> NumberField:  # fmt: skip
+        """A numeric field parsed as typed (app/numbers.py): one call per field."""
+        field = NumberField(self.client.gui, f"{label} ({unit})", name=name, unit=unit,
+                            lo=lo, hi=hi, on_value=on_value)  # fmt: skip
+        field.handle.on_update(lambda e: self.touch() if e.client is not None else None)
+        self.number_fields.append(field)
+        return field
 
     # ----------------------------------------------------------- commands
 
     def _do(self, fn: Callable, what: str = "") -> Future:
         """Queue fn(world) on the session; show its error, if any, on the page."""
+        self.touch()
         fut = self.session.submit(fn)
         fut.add_done_callback(lambda f: self._report(f, what))
         return fut
@@ -159,6 +181,7 @@ class Page:
         exc = fut.exception() if not fut.cancelled() else None
         if exc is not None:
             self.show_error(f"{what}{exc}" if what else str(exc))
+            self._synced_setting = self._synced_hand = None  # show the values in use again
 
     def show_error(self, message: str) -> None:
         """A visible message that changes nothing else."""
@@ -178,6 +201,13 @@ class Page:
         self.gui_link.content = f"[{text}]({url})"
         self.gui_link.visible = True
 
+    def show_note(self, markdown: str) -> None:
+        """A line at the top of the panel (why there is no link, an idle pause, ...)."""
+        if self._closed:
+            return
+        self.gui_note.content = markdown
+        self.gui_note.visible = True
+
     def show_recording(self, text: str) -> None:
         """The line under the Record toggle ("Recording to ...", "Saved ...")."""
         if self._closed:
@@ -194,6 +224,18 @@ class Page:
         self.gui_recording.visible = True
         self.gui_record.value = False
 
+    def record_stopped(self, message: str) -> None:
+        """A cap closed the recording: say why and where, the toggle back off."""
+        if self._closed:
+            return
+        self.gui_recording.content = f"**Recording stopped:** {message}"
+        self.gui_recording.visible = True
+        self.gui_record.value = False
+        try:
+            self.client.add_notification("Recording stopped", message, color="yellow")
+        except Exception:
+            log.debug("could not notify %r", message)
+
     def _clear_message(self) -> None:
         self.gui_message.visible = False
 
@@ -201,6 +243,7 @@ class Page:
 
     async def _on_drag(self, event) -> None:
         """Pointer -> hand target. Async keeps start / update / end in order."""
+        self.touch()
         x, y, _ = event.end_position
         if event.phase == "start":
             snap = self.session.snapshot()
@@ -230,6 +273,7 @@ class Page:
 
     async def _on_drag_target(self, event) -> None:
         """Free play: drag the red ring to move the desired position."""
+        self.touch()
         x, y, _ = event.end_position
         if not _finite(x, y):
             return
@@ -255,6 +299,7 @@ class Page:
         gui.main_panel.dock_right()  # beside the workspace, not over it
         self.gui_message = gui.add_markdown("", visible=False)
         self.gui_link = gui.add_markdown("", visible=False)
+        self.gui_note = gui.add_markdown("", visible=False)
         self.gui_status = gui.add_markdown("starting...")
 
         with gui.add_folder("Trial"):
@@ -278,7 +323,7 @@ class Page:
             self.gui_recording = gui.add_markdown("", visible=False)
         self.gui_start.on_click(lambda e: self._do(lambda w: w.start_trial(), "start trial: "))
         self.gui_reset.on_click(lambda e: self._reset())
-        self.gui_pause.on_update(lambda e: self.session.pause(self.gui_pause.value))
+        self.gui_pause.on_update(self._on_pause)
         self.gui_autopilot.on_update(self._on_autopilot)
         self.gui_record.on_update(self._on_record)
         self.gui_task.on_update(self._on_world_choice)
@@ -287,15 +332,11 @@ class Page:
         with gui.add_folder("Guidance"):
             self.gui_presets = gui.add_button_group("Preset", PRESETS)
             self.gui_controller = gui.add_dropdown("Controller", tuple(CONTROLLERS))
-            self.gui_params: dict[str, viser.GuiNumberHandle] = {}
-            for name, (unit, lo, hi, step) in RANGES.items():
-                self.gui_params[name] = h = gui.add_number(
-                    f"{name} ({unit})",
-                    0.0,
-                    step=step,
-                    hint=f"{name} in [{lo:g}, {hi:g}] {unit}",
+            self.gui_params: dict[str, NumberField] = {}
+            for name, (unit, lo, hi, _step) in RANGES.items():
+                self.gui_params[name] = self.number_field(
+                    name, name, unit, lo, hi, lambda x, n=name: self._set_param(n, x)
                 )
-                h.on_update(lambda e, n=name: self._on_param(e, n))
             self.gui_log: dict[str, viser.GuiSliderHandle] = {}
             for name, (lo, hi, step) in LOG_SLIDERS.items():
                 unit = RANGES[name][0]
@@ -318,12 +359,11 @@ class Page:
         self.gui_clear.on_click(lambda e: self._clear_results())
 
         with gui.add_folder("Hand model (advanced)", expand_by_default=False):
-            self.gui_hand: dict[str, viser.GuiNumberHandle] = {}
-            for name, (label, unit, lo, hi, step) in HAND_RANGES.items():
-                self.gui_hand[name] = h = gui.add_number(
-                    f"{label} ({unit})", 0.0, step=step, hint=f"in [{lo:g}, {hi:g}] {unit}"
+            self.gui_hand: dict[str, NumberField] = {}
+            for name, (label, unit, lo, hi, _step) in HAND_RANGES.items():
+                self.gui_hand[name] = self.number_field(
+                    label, label, unit, lo, hi, lambda x, n=name: self._set_hand_param(n, x)
                 )
-                h.on_update(lambda e, n=name: self._on_hand_param(e, n))
             self.gui_trail = gui.add_checkbox("Show trail", True)
             self.gui_forces = gui.add_checkbox("Show forces, proxy, hand", True)
         self.gui_audio = gui.add_html("")
@@ -337,11 +377,30 @@ class Page:
         self._do(lambda w: w.reset(), "reset: ")
         self._clear_message()
 
+    def _unexpected(self, control: str, value: object, choices) -> None:
+        """A value no control of this page can send (a crafted client): say so in
+        this tab only, log one line, and show the values in use again."""
+        shown = repr(value) if len(repr(value)) <= 40 else repr(value)[:40] + "..."
+        log.warning("tab %s: unexpected %s value %s", self.client.client_id, control, shown)
+        self.show_error(f"unexpected {control} {shown}; choose one of {', '.join(choices)}")
+        self._world_key = None  # the next refresh shows the task and device in use again
+        self._synced_setting = None
+
+    def _on_pause(self, event) -> None:
+        if event.client is None:
+            return
+        self.touch()
+        self.session.pause(bool(self.gui_pause.value))
+
     def _on_world_choice(self, event) -> None:
         if event.client is None:
             return
-        device = DEVICES[self.gui_device.value]
-        task = TASKS[self.gui_task.value]
+        device = DEVICES.get(self.gui_device.value)
+        task = TASKS.get(self.gui_task.value)
+        if device is None:
+            return self._unexpected("device", self.gui_device.value, DEVICES)
+        if task is None:
+            return self._unexpected("task", self.gui_task.value, TASKS)
         if device == "A" and not five_bar_available():
             self.show_error("the five-bar device (A) is not available in this build")
             return
@@ -371,6 +430,7 @@ class Page:
     def _on_record(self, event) -> None:
         if event.client is None:
             return  # our own reset after a failure
+        self.touch()
         if self.on_record is None:
             self.show_error("recording is not available here")
             return
@@ -379,6 +439,9 @@ class Page:
 
     def _on_preset(self, name: str) -> None:
         from scenes.presets import get_setting
+
+        if name not in PRESETS:
+            return self._unexpected("preset", name, PRESETS)
 
         def apply(w) -> None:
             w.set_setting(get_setting(w.device.name, name, getattr(w, "experiment", None)))
@@ -389,20 +452,20 @@ class Page:
     def _on_controller(self, event) -> None:
         if event.client is None:
             return
-        c = CONTROLLERS[self.gui_controller.value]
+        c = CONTROLLERS.get(self.gui_controller.value)
+        if c is None:
+            return self._unexpected("controller", self.gui_controller.value, CONTROLLERS)
         self._do(lambda w: w.set_setting(w.setting.with_(controller=c)), "controller: ")
         self._clear_message()
 
     def _on_log_param(self, event, name: str) -> None:
         if event.client is None:
             return
-        value = float(f"{10.0 ** self.gui_log[name].value:.3g}")
-        self._set_param(name, value)
-
-    def _on_param(self, event, name: str) -> None:
-        if event.client is None:
-            return  # our own sync from the session
-        self._set_param(name, self.gui_params[name].value)
+        x = self.gui_log[name].value
+        lo, hi, _ = LOG_SLIDERS[name]
+        if not (_finite(x) and lo <= x <= hi):
+            return self._unexpected(f"log10 {name}", x, (f"[{lo:g}, {hi:g}]",))
+        self._set_param(name, float(f"{10.0**x:.3g}"))
 
     def _set_param(self, name: str, value: float) -> None:
         unit, lo, hi, _ = RANGES[name]
@@ -412,10 +475,7 @@ class Page:
         self._do(lambda w: w.set_setting(w.setting.with_(**{name: value})), f"{name}: ")
         self._clear_message()
 
-    def _on_hand_param(self, event, name: str) -> None:
-        if event.client is None:
-            return
-        value = self.gui_hand[name].value
+    def _set_hand_param(self, name: str, value: float) -> None:
         label, unit, lo, hi, _ = HAND_RANGES[name]
         if not (_finite(value) and lo <= value <= hi):
             self.show_error(f"{label} must be in [{lo:g}, {hi:g}] {unit}, got {value!r}")
@@ -424,6 +484,7 @@ class Page:
         self._clear_message()
 
     def _export(self) -> None:
+        self.touch()
         data = self.results.to_csv().encode()
         self.client.send_file_download("haptic-guide-results.csv", data, save_immediately=True)
 
@@ -455,6 +516,8 @@ class Page:
                 self._last_status = wall
                 self._draw_status(snap, v)
             self._countdown(v)
+            for field in self.number_fields:
+                field.settle()  # typing that stopped a while ago counts as Enter
             if wall - self._last_plot >= (IDLE_PLOT_PERIOD if ws.still else PLOT_PERIOD):
                 self._last_plot = wall
                 self.plots.draw(snap, self._synced_setting)
@@ -466,7 +529,7 @@ class Page:
             self._synced_setting = s
             self.workspace.redraw()  # the proxy shown or not, ...
             for name, h in self.gui_params.items():
-                h.value = float(getattr(s, name))
+                h.set_value(float(getattr(s, name)))
             for name, h in self.gui_log.items():
                 x = float(getattr(s, name))
                 lo, hi, _ = LOG_SLIDERS[name]
@@ -487,7 +550,7 @@ class Page:
         if hp != self._synced_hand:
             self._synced_hand = hp
             for name, h in self.gui_hand.items():
-                h.value = float(getattr(hp, name))
+                h.set_value(float(getattr(hp, name)))
 
     def _collect_results(self, v: WorldView) -> None:
         seen = self._seen_results.get(v.key, 0)

@@ -5,6 +5,11 @@ The viewers are the `rerun` executable of the rerun-sdk wheel run with
 of rerun 0.41 always binds 0.0.0.0. One web viewer per process and address is
 shared by every session (`shared_web_viewer`), each linking to it with its own
 gRPC stream; it is stopped when the process exits.
+
+Every server a viewer starts gets a free port of its own (the web viewer's
+HTTP port and its gRPC port: rerun's default 9876 may belong to someone
+else's viewer), and `ViewerProcess.wait_ready()` says whether it answers
+before anyone is shown a link to it.
 """
 
 from __future__ import annotations
@@ -16,12 +21,14 @@ import shutil
 import socket
 import subprocess
 import threading
+import time
 import urllib.parse
 from pathlib import Path
 
 log = logging.getLogger(__name__)
 
 DEFAULT_VIEWER_MEMORY_LIMIT = "1GiB"  # native viewer's own store limit (spawn mode)
+READY_TIMEOUT = 20.0  # s for a web viewer to answer before the page says it is not there
 
 
 def url_host(host: str) -> str:
@@ -61,11 +68,19 @@ def has_display() -> bool:
 class ViewerProcess:
     """A `rerun` viewer subprocess (web or native) that this process started."""
 
-    def __init__(self, args: list[str], *, url: str | None = None, quiet: bool = True) -> None:
+    def __init__(
+        self,
+        args: list[str],
+        *,
+        url: str | None = None,
+        quiet: bool = True,
+        address: tuple[str, int] | None = None,
+    ) -> None:
         env = {**os.environ, "BROWSER": "true"}  # never open a browser tab by itself
         out = subprocess.DEVNULL if quiet else None
         self.args = args
         self.url = url
+        self.address = address  # (host, port) that answers once the viewer is up
         self.proc = subprocess.Popen(
             [rerun_executable(), *args], stdout=out, stderr=out, env=env, stdin=subprocess.DEVNULL
         )
@@ -78,6 +93,24 @@ class ViewerProcess:
 
     def running(self) -> bool:
         return self.proc.poll() is None
+
+    def wait_ready(self, timeout: float = READY_TIMEOUT) -> str | None:
+        """Wait until the viewer accepts connections: None when it does, else one
+        line saying why not (it exited, or did not answer in time)."""
+        if self.address is None:
+            return None if self.running() else f"the rerun viewer exited ({self.proc.poll()})"
+        deadline = time.monotonic() + timeout
+        while True:
+            if not self.running():
+                return f"the rerun viewer exited with status {self.proc.poll()}"
+            try:
+                with socket.create_connection(self.address, timeout=1.0):
+                    return None
+            except OSError:
+                pass
+            if time.monotonic() > deadline:
+                return f"the rerun viewer did not answer on port {self.address[1]} in {timeout:g} s"
+            time.sleep(0.1)
 
     def wait(self) -> int:
         return self.proc.wait()
@@ -99,10 +132,17 @@ def start_web_viewer(
     extra: list[str] | None = None,
     quiet: bool = True,
 ) -> ViewerProcess:
-    """rerun's web viewer (from the wheel) over HTTP on host:web_port."""
+    """rerun's web viewer (from the wheel) over HTTP on host:web_port, its own gRPC
+    server on a free port of its own (never rerun's default 9876)."""
     port = web_port or free_port(host)
-    args = ["--web-viewer", "--bind", host, "--web-viewer-port", str(port), *(extra or [])]
-    return ViewerProcess(args, url=f"http://{url_host(host)}:{port}", quiet=quiet)
+    grpc = free_port(host)
+    args = ["--web-viewer", "--bind", host, "--web-viewer-port", str(port), "--port", str(grpc)]
+    return ViewerProcess(
+        [*args, *(extra or [])],
+        url=f"http://{url_host(host)}:{port}",
+        quiet=quiet,
+        address=(host, port),
+    )
 
 
 def start_native_viewer(
@@ -114,7 +154,7 @@ def start_native_viewer(
         log.warning("no display (DISPLAY / WAYLAND_DISPLAY unset): not opening a rerun viewer; "
                     "connect one with: rerun %s", grpc_uri)  # fmt: skip
         return None
-    args = ["--bind", "127.0.0.1", "--memory-limit", memory_limit]
+    args = ["--bind", "127.0.0.1", "--port", str(free_port()), "--memory-limit", memory_limit]
     return ViewerProcess([*args, *([grpc_uri] if grpc_uri else [])])
 
 

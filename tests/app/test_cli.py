@@ -52,7 +52,7 @@ def test_bench_json_is_one_object_of_numbers():
 
 def test_bad_paths_and_ports_are_refused_before_anything_starts(tmp_path):
     r = _run("serve", "--port", "99999")
-    assert r.returncode == 2 and "--port: must be a whole number 1-65535" in r.stderr
+    assert r.returncode == 2 and "--port: must be a whole number 0-65535 or auto" in r.stderr
     r = _run("serve", "--record", str(tmp_path / "missing" / "x.rrd"))
     assert r.returncode == 2 and "does not exist" in r.stderr
     r = _run("simulate", "--record", str(tmp_path / "x.txt"))

@@ -1,0 +1,65 @@
+"""How many sessions a server holds, per client address, and when an idle one goes.
+
+The default cap comes from `benchmarks/serve_sessions.py` on the 2-core
+machine this was built on: 12 sessions held real time (min RTF 1.000, lag p99
+6.7 ms, no stall) and 15 did not (a stall, lag p99 30 ms). That benchmark
+steps the worlds only; each browser tab also costs its page refresh (30 Hz)
+and its rerun stream, so the default keeps a third in reserve: 8 sessions.
+Measure your own machine and pass `serve --max-sessions N`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+MEASURED_REAL_TIME_SESSIONS = 12  # serve_sessions.py, 2 cores: 12 real time, 15 not
+DEFAULT_MAX_SESSIONS = 8  # 2/3 of the measured count: pages and rerun streams cost too
+DEFAULT_MAX_PER_ADDRESS = 4  # sessions from one client address (a teacher may open a few tabs)
+DEFAULT_IDLE_PAUSE_S = 600.0  # no input for this long: the session pauses, s (0: never)
+DEFAULT_IDLE_FREE_S = 1800.0  # no input for this long: the session is freed, s (0: never)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Session limits of one server (0 turns an idle timeout off)."""
+
+    max_sessions: int = DEFAULT_MAX_SESSIONS
+    max_per_address: int = DEFAULT_MAX_PER_ADDRESS
+    idle_pause_s: float = DEFAULT_IDLE_PAUSE_S
+    idle_free_s: float = DEFAULT_IDLE_FREE_S
+
+    def __post_init__(self) -> None:
+        for name in ("max_sessions", "max_per_address"):
+            n = getattr(self, name)
+            if not (isinstance(n, int) and n >= 1):
+                raise ValueError(f"{name} must be a whole number >= 1, got {n!r}")
+        for name in ("idle_pause_s", "idle_free_s"):
+            s = getattr(self, name)
+            if not (isinstance(s, int | float) and 0 <= s < float("inf")):
+                raise ValueError(f"{name} must be >= 0 s (0: never), got {s!r}")
+
+    def refusal(self, address: str | None, admitted: Iterable[str | None]) -> str | None:
+        """Why a new session from `address` is refused, given the addresses of the
+        sessions already admitted; None when it may start."""
+        admitted = list(admitted)
+        if len(admitted) >= self.max_sessions:
+            return f"server full ({self.max_sessions} sessions)"
+        if address is None:
+            return "server full (the connection's address is unknown)"
+        if sum(a == address for a in admitted) >= self.max_per_address:
+            return f"server full ({self.max_per_address} sessions per address, {address})"
+        return None
+
+    def idle_state(self, idle_s: float) -> str:
+        """ "active", "paused" or "free" after idle_s seconds without input."""
+        if self.idle_free_s and idle_s >= self.idle_free_s:
+            return "free"
+        if self.idle_pause_s and idle_s >= self.idle_pause_s:
+            return "paused"
+        return "active"
+
+
+def minutes(s: float) -> str:
+    """A duration for a message: '10 min', '45 s'."""
+    return f"{s / 60:g} min" if s >= 60 else f"{s:g} s"

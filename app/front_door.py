@@ -1,0 +1,219 @@
+"""The front door of `serve`: which HTTP requests and websockets get in.
+
+The model is Jupyter's (a local web app that can be opened to a network):
+
+- **Origin**: a request that carries an Origin header (every websocket a
+  browser opens does) must come from the page's own origin, `http://` plus
+  the Host it was sent to. Another web page open in the teacher's browser
+  cannot open a session.
+- **Host** (loopback binds): the Host header must name this server on
+  loopback (`127.0.0.1`, `localhost`, `[::1]` or the bound address) and its
+  port, which stops DNS rebinding.
+- **Token**: required when the bind address is not loopback (random, or
+  given with `--token`), and whenever a token was given explicitly. It comes
+  in the URL (`?token=...`); the page's first response sets it as a cookie
+  (HttpOnly, SameSite=Strict, named per port), so the page's own assets and
+  its websocket carry it. Without it: 403 and no session.
+
+viser 1.1.1 exposes no hook into its websockets server, so `start_viser`
+constructs the `viser.ViserServer` while `websockets.asyncio.server.serve` is
+wrapped (under a lock, for the construction only): `FrontDoor.process_request`
+runs before viser's own HTTP handler on every request, and each websocket's
+handler runs with `CONNECTION` set to its `ServerConnection` (the session
+layer reads the client's address from it). If the wrapper was not used (a
+different viser), `start_viser` refuses to start rather than serve unguarded.
+The same wrapper sees viser try the next port when the asked one is taken:
+then it stops and raises `PortInUse` (unless `next_free_port`).
+"""
+
+from __future__ import annotations
+
+import contextvars
+import hmac
+import http
+import ipaddress
+import logging
+import secrets
+import threading
+import time
+import urllib.parse
+from dataclasses import dataclass
+
+log = logging.getLogger(__name__)
+
+# The websocket connection (websockets' ServerConnection) a viser callback runs for, if any.
+CONNECTION: contextvars.ContextVar[object | None] = contextvars.ContextVar(
+    "haptic_guide_connection", default=None
+)
+LOOPBACK_NAMES = ("localhost", "127.0.0.1", "::1")
+TOKEN_BYTES = 18  # random join token: 24 URL-safe characters
+
+
+class PortInUse(OSError):
+    """The port asked for is taken (serve exits 2)."""
+
+
+def is_loopback(host: str) -> bool:
+    """True for loopback bind addresses (127.0.0.0/8, ::1, localhost)."""
+    if host.strip("[]").lower() == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:
+        return False  # a host name: assume it is reachable from the network
+
+
+def new_token() -> str:
+    return secrets.token_urlsafe(TOKEN_BYTES)
+
+
+def _split_host(value: str) -> tuple[str, int | None]:
+    """'host:port' / '[v6]:port' / 'host' -> (host lower-case, port or None)."""
+    parts = urllib.parse.urlsplit("//" + value.strip())
+    try:
+        port = parts.port
+    except ValueError:
+        return "", -1
+    return (parts.hostname or "").lower(), port
+
+
+def _cookies(header: str | None) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for part in (header or "").split(";"):
+        name, sep, value = part.strip().partition("=")
+        if sep:
+            out[name] = value
+    return out
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What the front door says about one request."""
+
+    ok: bool
+    reason: str = ""  # why not (one line), or ""
+    set_cookie: bool = False  # the token came in the URL: remember it in a cookie
+
+
+class FrontDoor:
+    """The rules for one server: its bind host, its port (set once bound), its token.
+
+    token: None (no token needed; only allowed on a loopback bind) or the join
+    token. `check(...)` is the pure rule; `process_request` is the websockets hook.
+    """
+
+    def __init__(self, host: str, token: str | None = None) -> None:
+        self.host = host
+        self.loopback = is_loopback(host)
+        if not self.loopback and not token:
+            raise ValueError(f"a join token is needed to listen on {host!r} (not loopback)")
+        self.token = token or None
+        self.port: int | None = None  # the port actually bound (set by start_viser)
+        self.refused = 0  # requests refused so far
+        self._last_log = 0.0
+        self._quiet = 0
+
+    @property
+    def cookie_name(self) -> str:
+        return f"haptic_guide_token_{self.port}"
+
+    def check(self, path: str, headers) -> Verdict:
+        """The verdict on a request for `path` (with its query) with these headers
+        (anything with `.get(name)`)."""
+        host_header = headers.get("Host") or ""
+        host, port = _split_host(host_header)
+        if self.port is None or (port if port is not None else 80) != self.port:
+            return Verdict(False, f"Host {host_header!r} is not this server's port {self.port}")
+        if self.loopback and host not in (*LOOPBACK_NAMES, self.host.strip("[]").lower()):
+            return Verdict(False, f"Host {host_header!r} is not this server (loopback only)")
+        origin = headers.get("Origin")
+        if origin is not None:
+            o = urllib.parse.urlsplit(origin)
+            if o.scheme != "http" or o.netloc.lower() != host_header.strip().lower():
+                return Verdict(False, f"Origin {origin!r} is not this page's own")
+        if self.token is None:
+            return Verdict(True)
+        query = urllib.parse.parse_qs(urllib.parse.urlsplit(path).query)
+        given = query.get("token", [None])[-1]
+        if given is not None and hmac.compare_digest(given.encode(), self.token.encode()):
+            return Verdict(True, set_cookie=True)
+        cookie = _cookies(headers.get("Cookie")).get(self.cookie_name)
+        if cookie is not None and hmac.compare_digest(cookie.encode(), self.token.encode()):
+            return Verdict(True)
+        return Verdict(False, "the join token is missing or wrong")
+
+    def wrap(self, inner):
+        """A websockets `process_request` that checks first, then calls `inner` (viser's)."""
+
+        def process_request(connection, request):
+            verdict = self.check(request.path, request.headers)
+            if not verdict.ok:
+                self._refuse(connection, verdict.reason)
+                return connection.respond(
+                    http.HTTPStatus.FORBIDDEN,
+                    f"haptic-guide: refused ({verdict.reason}). Open the address that "
+                    "`haptic-guide serve` printed.\n",
+                )
+            response = inner(connection, request) if inner is not None else None
+            if response is not None and verdict.set_cookie:
+                response.headers["Set-Cookie"] = (
+                    f"{self.cookie_name}={self.token}; Path=/; HttpOnly; SameSite=Strict"
+                )
+            return response
+
+        return process_request
+
+    def _refuse(self, connection, reason: str) -> None:
+        """Log one line per refusal, at most one a second (the rest are counted)."""
+        self.refused += 1
+        now = time.monotonic()
+        if now - self._last_log < 1.0:
+            self._quiet += 1
+            return
+        more = f" (+{self._quiet} more refused)" if self._quiet else ""
+        self._last_log, self._quiet = now, 0
+        peer = getattr(connection, "remote_address", None)
+        log.warning("refused a request from %s: %s%s", peer[0] if peer else "?", reason, more)
+
+
+_install_lock = threading.Lock()
+
+
+def start_viser(door: FrontDoor, port: int, *, next_free_port: bool = False, **kwargs):
+    """A `viser.ViserServer` on door.host:port with the front door in front of it.
+
+    port 0: a port the OS picks. A taken port raises `PortInUse` unless
+    next_free_port (then the next free one above it, as viser does). Sets
+    door.port to the port bound."""
+    import viser
+    import websockets.asyncio.server as ws_server
+
+    attempts: list[int] = []
+
+    with _install_lock:
+        original = ws_server.serve
+
+        def serve(handler, host, port_attempt, *args, process_request=None, **kw):
+            attempts.append(port_attempt)
+
+            async def guarded(connection):
+                CONNECTION.set(connection)
+                await handler(connection)
+
+            return original(
+                guarded, host, port_attempt, *args, process_request=door.wrap(process_request), **kw
+            )
+
+        ws_server.serve = serve
+        try:
+            server = viser.ViserServer(host=door.host, port=port, **kwargs)
+        finally:
+            ws_server.serve = original
+    if not attempts:
+        server.stop()
+        raise RuntimeError("this viser version bypasses the front door: not serving unguarded")
+    if len(attempts) > 1 and port != 0 and not next_free_port:
+        server.stop()
+        raise PortInUse(f"port {port} on {door.host} is in use (--port 0 or auto: a free one)")
+    door.port = server.get_port()
+    return server
