@@ -34,7 +34,7 @@ log = logging.getLogger(__name__)
 
 MAX_CHARS = 32  # longest text accepted (after stripping spaces)
 SETTLE_S = 1.5  # typing that stopped this long ago is committed as if Enter was pressed, s
-_NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
+_NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?", re.ASCII)
 
 
 def _shown(text: str) -> str:
@@ -131,12 +131,18 @@ class NumberField:
         with self._lock:
             self.value = float(x)
             self._typed_at = None
-            self._show(format_number(x))
+            text = format_number(x)
+            if self.handle.value != text:
+                self._show(text)
 
     def _show(self, text: str) -> None:
+        """Show text in the browser, also when the server holds it already: viser's
+        client drops a GUI update that is followed within 50 ms by another message,
+        so the browser may show text the server never got."""
         self._text = text
-        if self.handle.value != text:
-            self.handle.value = text
+        if self.handle.value == text:
+            self.handle.value = text + " "  # viser sends only changes: change it twice
+        self.handle.value = text
 
     def _on_text(self, event) -> None:
         if event.client is None:

@@ -261,7 +261,7 @@ class DemoServer:
         self.tabs: dict[int, TabApp] = {}
         self.addresses: dict[int, str | None] = {}  # client id -> address, per admitted session
         self.refused: dict[int, str] = {}  # client id -> why it got no session
-        self.freed: dict[int, viser.ClientHandle] = {}  # tabs whose idle session was freed
+        self.freed: dict[int, viser.GuiButtonHandle] = {}  # freed tab -> its "fresh session" button
         self.errors: list[str] = []  # page refresh tracebacks of all tabs (for tests)
         self.session_hooks: list[Callable[[TabApp], None]] = []
         self.close_hooks: list[Callable[[TabApp], None]] = []
@@ -412,7 +412,7 @@ class DemoServer:
         except Exception:  # the tab went away meanwhile
             return
         with self._lock:
-            self.freed[cid] = client
+            self.freed[cid] = button
 
         def fresh(_event) -> None:
             with self._lock:

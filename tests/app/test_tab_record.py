@@ -127,3 +127,51 @@ def test_a_folder_that_cannot_be_used_is_reported_and_the_session_runs_on(tmp_pa
     rec.want(True)
     _wait(lambda: rec.recording)
     assert rec.close().parent == gone
+
+
+def _record_until_capped(rec: TabRecorder, session: Session, page: _Page) -> None:
+    rec.want(True)
+    _wait(lambda: rec.recording)
+    k = 0
+    while rec.recording:  # step the world (0.1 s of sim time per round) until a cap closes it
+        for _ in range(20):
+            k += 1
+            session.advance(now=k * 0.005)
+        time.sleep(0.05)  # twice real time
+        assert k < 20 * 1200, "no cap closed the recording"
+
+
+def test_a_recording_closes_cleanly_at_its_size_cap_and_the_session_runs_on(tmp_path: Path):
+    session = Session(build_world("B", "positioning"), clock=lambda: 0.0)
+    page = _Page()
+    cap = 1_000_000  # bytes: about 3 s of samples at 1600 Hz
+    rec = TabRecorder(session, tmp_path, "tab1", on_status=page.show, on_error=page.fail,
+                      max_bytes=cap)  # fmt: skip
+    _record_until_capped(rec, session, page)
+    path = rec.saved[-1]
+    assert rec.capped == "reached the 1 MB cap per recording"
+    assert page.errors == [f"reached the 1 MB cap per recording; saved `{path}`"]
+    # closed at the cap, give or take what was buffered (about 1 s of samples, 0.35 MB)
+    assert 0.8 * cap <= path.stat().st_size <= cap + 500_000, path.stat().st_size
+    ns, _ = series(read_back(path)["signals/p"])  # a complete file, read to its end
+    assert len(ns) > 1000 and np_is_increasing(ns)
+    n = len(session.advance(now=10_000.0))  # the session runs on
+    assert n > 0 and session.stats.error is None
+
+
+def test_the_folder_budget_stops_a_recording_and_refuses_the_next(tmp_path: Path):
+    session = Session(build_world("B", "positioning"), clock=lambda: 0.0)
+    page = _Page()
+    (tmp_path / "old.rrd").write_bytes(b"\0" * 200_000)  # what earlier recordings used
+    rec = TabRecorder(session, tmp_path, "tab1", on_error=page.fail, budget_bytes=400_000)
+    _record_until_capped(rec, session, page)
+    assert rec.capped == "the recordings folder reached its 0.4 MB budget"
+    read_back(rec.saved[-1])  # readable
+    (tmp_path / "more.rrd").write_bytes(b"\0" * 300_000)
+    rec.want(True)
+    _wait(lambda: len(page.errors) == 2)
+    assert "the recordings folder is full" in page.errors[1] and not rec.recording
+
+
+def np_is_increasing(ns) -> bool:
+    return all(b > a for a, b in zip(ns[:-1], ns[1:], strict=True))

@@ -1,4 +1,6 @@
-"""Live telemetry: the gRPC server and the web viewer answer on 127.0.0.1 only."""
+"""Live telemetry: the gRPC server and the web viewer answer on 127.0.0.1 only,
+on ports of their own: every test here runs with something else already
+listening on rerun's default port 9876 (a user's own viewer, a second serve)."""
 
 from __future__ import annotations
 
@@ -13,6 +15,25 @@ import pytest
 from app.telemetry import Telemetry
 from app.viewer import start_web_viewer, stop_shared_web_viewers
 from tests.app.test_telemetry import SETTINGS, read_back, series, synthetic
+
+RERUN_DEFAULT_PORT = 9876
+
+
+@pytest.fixture(autouse=True, scope="module")
+def blocker_on_9876():
+    """Someone else's server on rerun's default port for the whole module (if the
+    port is taken already, someone else is there already: the same situation)."""
+    sock = socket.socket()
+    try:
+        sock.bind(("127.0.0.1", RERUN_DEFAULT_PORT))
+        sock.listen()
+    except OSError:
+        pass
+    assert connects("127.0.0.1", RERUN_DEFAULT_PORT)  # it is taken, by whoever
+    try:
+        yield
+    finally:
+        sock.close()
 
 
 def listening_addresses(port: int) -> set[str]:
@@ -157,3 +178,18 @@ def test_spawn_without_a_display_keeps_serving_grpc(monkeypatch) -> None:
         wait_for("127.0.0.1", port_of(tel.grpc_uri))  # a viewer can still connect
     finally:
         tel.close()
+
+
+def test_the_viewer_owns_its_ports_and_says_when_it_answers() -> None:
+    viewer = start_web_viewer()
+    try:
+        assert viewer.wait_ready() is None  # it answers
+        args = viewer.args
+        ports = {int(args[args.index(flag) + 1]) for flag in ("--web-viewer-port", "--port")}
+        assert RERUN_DEFAULT_PORT not in ports and len(ports) == 2
+        for port in ports:
+            wait_for("127.0.0.1", port)
+    finally:
+        viewer.stop()
+    why = viewer.wait_ready(timeout=1.0)
+    assert why is not None and why.startswith("the rerun viewer exited")

@@ -44,8 +44,10 @@ def test_preset_c3_sets_h(browser, demo):
 
 def test_invalid_k_shows_an_error_and_the_session_runs_on(browser, demo):
     page, tab = open_tab(browser, demo)
-    k_input = page.locator(f'[id="{tab.page.gui_params["K"]._impl.uuid}"]')
+    label = page.locator(f'label[for="{tab.page.gui_params["K"].handle._impl.uuid}"]')
+    k_input = label.locator("xpath=ancestor::form[1]//input")
     k_input.fill("-5")
+    k_input.press("Enter")
     page.get_by_text("K must be", exact=False).first.wait_for(timeout=10_000)
     t0 = tab.session.stats.sim_time
     time.sleep(0.5)

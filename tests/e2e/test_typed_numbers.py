@@ -1,0 +1,118 @@
+"""Every numeric field of the page, typed into by a real headless Chromium.
+
+Each input is typed into every field (fill + Enter) and the applied value is
+read from the session; a rejection shows one message under the field, naming
+it, its unit and its range, and the field shows the value in use again.
+"""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from app.numbers import format_number
+from app.ui import HAND_RANGES, RANGES
+
+from .conftest import open_tab, view, wait_for
+
+pytestmark = pytest.mark.browser
+
+# what is typed -> the number meant (None: not a number at all)
+INPUTS = {
+    "60000": 60000.0,
+    "6e4": 60000.0,
+    "6E+04": 60000.0,
+    "0.000625": 0.000625,
+    "1/1600": 1 / 1600,
+    "  2.5  ": 2.5,
+    "0.05": 0.05,
+    "": None,
+    "nan": None,
+    "inf": None,
+    "abc": None,
+    "1e308": 1e308,
+    "9" * 40: None,
+}
+
+
+def _fields(tab):
+    """(field, label in messages, unit, lo, hi, read the value in use)"""
+    page = tab.page
+    out = []
+    for name, (unit, lo, hi, _) in RANGES.items():
+        out.append((page.gui_params[name], name, unit, lo, hi,
+                    lambda n=name: getattr(view(tab).setting, n)))  # fmt: skip
+    for name, (label, unit, lo, hi, _) in HAND_RANGES.items():
+        out.append((page.gui_hand[name], label, unit, lo, hi,
+                    lambda n=name: getattr(view(tab).hand_params, n)))  # fmt: skip
+    return out
+
+
+def _box(page, field):
+    """The text box of a field: the input of the form (one per field) its label is in."""
+    label = page.locator(f'label[for="{field.handle._impl.uuid}"]')
+    return label.locator("xpath=ancestor::form[1]//input")
+
+
+def _type_everywhere(page, fields, text):
+    for field, *_ in fields:
+        box = _box(page, field)
+        box.fill(text)
+        box.press("Enter")
+        page.wait_for_timeout(120)  # viser's client drops a message followed within 50 ms
+
+
+def _check(page, fields, text, meant):
+    for field, label, unit, lo, hi, in_use in fields:
+        rule = f"{label} must be a number in [{lo:g}, {hi:g}] {unit}"
+        box = _box(page, field)
+        if meant is not None and lo <= meant <= hi:
+            wait_for(lambda u=in_use: u() == meant, 10, f"{label} = {meant} from {text!r}")
+            assert field.error is None
+        else:
+            wait_for(lambda f=field: f.error is not None, 10, f"{label} to refuse {text!r}")
+            assert field.error.startswith(rule), field.error
+            shown = page.get_by_text(rule, exact=False)
+            shown.first.wait_for(timeout=10_000)
+            assert shown.count() == 1  # one message, under this field only
+        # the field shows the value in use (parsed, or the old one again)
+        expected = format_number(in_use())
+        wait_for(lambda b=box, e=expected: b.input_value() == e, 10, f"{label} showing {expected}")
+
+
+def test_every_numeric_field_takes_numbers_as_typed_and_refuses_the_rest(browser, demo):
+    page, tab = open_tab(browser, demo)
+    fields = [f for f in _fields(tab) if f[0].visible]  # F_tau is shown on device A only
+    assert {f[1] for f in fields} == {"K", "B", "H", "F", "T"} | {
+        label for label, *_ in HAND_RANGES.values()
+    }
+    page.get_by_text("Hand model (advanced)").click()  # open the folder
+    for text, meant in INPUTS.items():
+        _type_everywhere(page, fields, text)
+        _check(page, fields, text, meant)
+        for field, *_ in fields:  # a new value next round: errors shown afresh
+            field.error = None
+    st = tab.session.stats
+    assert st.error is None and tab.session.running
+
+
+def test_f_tau_on_the_five_bar_and_typing_that_settles_without_enter(browser, demo):
+    page, tab = open_tab(browser, demo)
+    tab.page.gui_device.value = "A: five-bar linkage"  # as the dropdown would
+    tab.page._on_world_choice(type("E", (), {"client": tab.client})())
+    wait_for(lambda: view(tab).device == "A", 20, "device A")
+    field = tab.page.gui_params["F_tau"]
+    wait_for(lambda: field.visible, 10, "the F_tau field")
+    fields = [f for f in _fields(tab) if f[1] == "F_tau"]
+    for text in ("6E+04", "1/1600", "  2.5  ", "abc"):
+        _type_everywhere(page, fields, text)
+        _check(page, fields, text, INPUTS[text])
+        field.error = None
+    # no Enter: the text is applied once typing has settled (1.5 s)
+    box = _box(page, field)
+    box.fill("7e0")
+    time.sleep(0.5)
+    assert view(tab).setting.F_tau == 2.5  # not yet
+    wait_for(lambda: view(tab).setting.F_tau == 7.0, 10, "F_tau = 7 after settling")
+    wait_for(lambda: box.input_value() == "7", 10, "the parsed value shown")
