@@ -96,9 +96,7 @@ def start_review(
     if not web:
         return ViewerProcess(["--bind", "127.0.0.1", *files], quiet=quiet), None, tmp
     grpc_port = free_port()
-    viewer = start_web_viewer(
-        web_port=web_port, extra=["--port", str(grpc_port), *files], quiet=quiet
-    )
+    viewer = start_web_viewer(web_port=web_port, grpc_port=grpc_port, extra=files, quiet=quiet)
     grpc = urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc_port}/proxy", safe="")
     return viewer, f"{viewer.url}/?url={grpc}", tmp
 

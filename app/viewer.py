@@ -129,13 +129,14 @@ def start_web_viewer(
     *,
     host: str = "127.0.0.1",
     web_port: int = 0,
+    grpc_port: int = 0,
     extra: list[str] | None = None,
     quiet: bool = True,
 ) -> ViewerProcess:
     """rerun's web viewer (from the wheel) over HTTP on host:web_port, its own gRPC
     server on a free port of its own (never rerun's default 9876)."""
     port = web_port or free_port(host)
-    grpc = free_port(host)
+    grpc = grpc_port or free_port(host)
     args = ["--web-viewer", "--bind", host, "--web-viewer-port", str(port), "--port", str(grpc)]
     return ViewerProcess(
         [*args, *(extra or [])],
