@@ -266,6 +266,7 @@ class DemoServer:
         self.session_hooks: list[Callable[[TabApp], None]] = []
         self.close_hooks: list[Callable[[TabApp], None]] = []
         self._lock = threading.Lock()
+        self._closing: set[int] = set()  # tabs being closed
         self.loopback = is_loopback(host)
         if token is None and not self.loopback:
             token = new_token()
@@ -369,17 +370,24 @@ class DemoServer:
         self._close_tab(client.client_id)
 
     def _close_tab(self, cid: int) -> TabApp | None:
+        """Close a tab's session; it leaves `tabs` (and frees its slot) once closed."""
         with self._lock:
-            tab = self.tabs.pop(cid, None)
-            self.addresses.pop(cid, None)
-        if tab is None:
-            return None
-        for hook in self.close_hooks:
-            try:
-                hook(tab)
-            except Exception:
-                log.exception("tab %s: close hook failed", cid)
-        tab.close()
+            tab = self.tabs.get(cid)
+            if tab is None or cid in self._closing:
+                return None
+            self._closing.add(cid)
+        try:
+            for hook in self.close_hooks:
+                try:
+                    hook(tab)
+                except Exception:
+                    log.exception("tab %s: close hook failed", cid)
+            tab.close()
+        finally:
+            with self._lock:
+                self.tabs.pop(cid, None)
+                self.addresses.pop(cid, None)
+                self._closing.discard(cid)
         return tab
 
     def _housekeeping(self) -> None:

@@ -141,8 +141,7 @@ def test_crafted_values_get_a_message_in_that_tab_only_and_bad_frames_one_log_li
         assert not server.tabs[b].page.gui_message.visible  # the other tab saw nothing
         assert server.tabs[a].session.call(lambda w: w.task.kind) == "positioning"
         with caplog.at_level(logging.INFO):
-            send(crafted, {"type": "NoSuchMessage"})
-            crafted.send(b"\x00garbage")
+            send(crafted, {"type": "NoSuchMessage"})  # the server closes this connection
             until(lambda: a not in server.tabs, what="the broken connection to close")
         lines = [r for r in caplog.records if r.name.startswith("websockets")]
         failed = [r for r in lines if "handler failed" in r.getMessage()]
