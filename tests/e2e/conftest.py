@@ -105,6 +105,12 @@ def world_xy(page, x: float, y: float, z: float = 0.0) -> tuple[float, float]:
     return float(sx), float(sy)
 
 
+def number_box(page, field):
+    """The text box of an `app.numbers.NumberField`: the input of the form its label is in."""
+    label = page.locator(f'label[for="{field.handle._impl.uuid}"]')
+    return label.locator("xpath=ancestor::form[1]//input")
+
+
 def drag(page, start, end, steps: int = 20, step_s: float = 0.04, hold: float = 0.0) -> None:
     """Press at `start`, move to `end` in `steps` (viser sends ~20 Hz), release."""
     (x0, y0), (x1, y1) = start, end

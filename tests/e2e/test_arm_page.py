@@ -15,7 +15,7 @@ import pytest
 from app.workspace_view import Z_HAND, Z_POINTER, Z_PROXY, Z_TOOL
 from scenes.arm import PAGE_DEFAULT_ARM, arm_preset
 
-from .conftest import drag, node_xy, open_tab, view, wait_for, world_xy
+from .conftest import drag, node_xy, number_box, open_tab, view, wait_for, world_xy
 
 pytestmark = pytest.mark.browser
 
@@ -140,16 +140,19 @@ def test_arm_panel_rejects_bad_values_and_applies_presets(browser, demo):
     page, tab = open_tab(browser, demo)
     before = tab.session.call(lambda w: w.hand.params)
     page.get_by_text("Arm parameters", exact=True).click()  # open the folder
-    mass = _by_id(page, tab.page.gui_arm["mass"])
+    mass = number_box(page, tab.page.gui_arm["mass"])
     mass.wait_for(state="visible", timeout=10_000)
     mass.fill("50")
-    page.get_by_text("mass must be in [0.1, 20] kg, got 50", exact=False).first.wait_for(
+    mass.press("Enter")
+    page.get_by_text("mass must be a number in [0.1, 20] kg", exact=False).first.wait_for(
         timeout=10_000
     )
     time.sleep(0.3)
     assert tab.session.call(lambda w: w.hand.params) == before  # nothing changed
     # A valid value applies, and the preset selector says "custom".
-    _by_id(page, tab.page.gui_arm["stiffness"]).fill("650")
+    stiffness = number_box(page, tab.page.gui_arm["stiffness"])
+    stiffness.fill("6.5e2")  # typed as a scientist writes it
+    stiffness.press("Enter")
     wait_for(lambda: tab.session.call(lambda w: w.hand.params.stiffness) == 650.0, 10, "k_a")
     wait_for(lambda: tab.page.gui_arm_preset.value == "custom", 5, "custom")
     # A preset keeps the device's grip; the feed-forward box is its own choice.

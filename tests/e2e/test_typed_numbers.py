@@ -14,7 +14,7 @@ import pytest
 from app.numbers import format_number
 from app.ui import ARM_FIELDS, RANGES
 
-from .conftest import open_tab, view, wait_for
+from .conftest import number_box, open_tab, view, wait_for
 
 pytestmark = pytest.mark.browser
 
@@ -49,15 +49,9 @@ def _fields(tab):
     return out
 
 
-def _box(page, field):
-    """The text box of a field: the input of the form (one per field) its label is in."""
-    label = page.locator(f'label[for="{field.handle._impl.uuid}"]')
-    return label.locator("xpath=ancestor::form[1]//input")
-
-
 def _type_everywhere(page, fields, text):
     for field, *_ in fields:
-        box = _box(page, field)
+        box = number_box(page, field)
         box.fill(text)
         box.press("Enter")
         page.wait_for_timeout(120)  # viser's client drops a message followed within 50 ms
@@ -66,7 +60,7 @@ def _type_everywhere(page, fields, text):
 def _check(page, fields, text, meant):
     for field, label, unit, lo, hi, in_use in fields:
         rule = f"{label} must be a number in [{lo:g}, {hi:g}] {unit}"
-        box = _box(page, field)
+        box = number_box(page, field)
         if meant is not None and lo <= meant <= hi:
             wait_for(lambda u=in_use: u() == meant, 10, f"{label} = {meant} from {text!r}")
             assert field.error is None
@@ -110,7 +104,7 @@ def test_f_tau_on_the_five_bar_and_typing_that_settles_without_enter(browser, de
         _check(page, fields, text, INPUTS[text])
         field.error = None
     # no Enter: the text is applied once typing has settled (1.5 s)
-    box = _box(page, field)
+    box = number_box(page, field)
     box.fill("7e0")
     time.sleep(0.5)
     assert view(tab).setting.F_tau == 2.5  # not yet
