@@ -25,8 +25,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.experiment import default_workers, map_jobs, run_participant  # noqa: E402
-from app.stats import mean_sd  # noqa: E402
+from app.lab.experiment import default_workers, map_jobs, run_participant  # noqa: E402
+from app.lab.stats import mean_sd  # noqa: E402
 from scenes.presets import get_experiment  # noqa: E402
 
 SETTINGS = ("C0", "C2", "C3")

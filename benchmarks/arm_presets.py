@@ -17,7 +17,7 @@ Real worlds (pymunk point tool, device B, Exp. III geometry), no browser:
     own ringing).
 
 The default zoom: the page's initial camera for the positioning task of
-device B (app.workspace_view.workspace_frame), on a canvas `--canvas-height`
+device B (app.web.workspace.workspace_frame), on a canvas `--canvas-height`
 CSS px tall (800 at 1280x800). Numbers are for the lead to choose the
 page's default arm (scenes.arm.PAGE_DEFAULT_ARM); never a pass/fail test.
 """
@@ -27,8 +27,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from app.workspace_view import workspace_frame
-from app.world_view import build_world, view_of
+from app.realtime.world_view import build_world, view_of
+from app.web.workspace import workspace_frame
 from scenes.arm import ARM_PRESETS, DEFAULT_FEEDFORWARD, arm_preset
 from scenes.world import make_world
 

@@ -20,8 +20,8 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from app.capacity import Limits  # noqa: E402
-from app.serve import DemoServer  # noqa: E402
+from app.web.capacity import Limits  # noqa: E402
+from app.web.server import DemoServer  # noqa: E402
 from tests.app.raw_client import become_a_tab, connect, drain  # noqa: E402
 
 

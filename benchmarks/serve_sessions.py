@@ -25,8 +25,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from app.session import BATCH_PERIOD, Session  # noqa: E402
-from app.world_view import build_world, view_of  # noqa: E402
+from app.realtime.session import BATCH_PERIOD, Session  # noqa: E402
+from app.realtime.world_view import build_world, view_of  # noqa: E402
 
 
 def run(n: int, seconds: float, batch: float = BATCH_PERIOD) -> dict:

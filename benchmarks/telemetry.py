@@ -37,8 +37,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.telemetry import DEFAULT_SERVER_MEMORY_LIMIT, Telemetry  # noqa: E402
-from app.viewer import rerun_executable  # noqa: E402
+from app.telemetry.recorder import DEFAULT_SERVER_MEMORY_LIMIT, Telemetry  # noqa: E402
+from app.telemetry.viewer import rerun_executable  # noqa: E402
 from scenes.sample import FIELDS, Sample, samples_to_array  # noqa: E402
 
 RATE = 1600  # samples per second (device B, T = 1/1600 s)

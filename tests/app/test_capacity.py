@@ -9,8 +9,8 @@ import time
 
 import pytest
 
-from app.capacity import DEFAULT_MAX_SESSIONS, MEASURED_REAL_TIME_SESSIONS, Limits
-from app.serve import DemoServer
+from app.web.capacity import DEFAULT_MAX_SESSIONS, MEASURED_REAL_TIME_SESSIONS, Limits
+from app.web.server import DemoServer
 
 from .raw_client import become_a_tab, connect, drain, gui_update, send
 

@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from app import compare
-from app.autopilot import engage, engaged
-from app.compare import Plan, along_past, next_action
-from app.experiment import overshoot
-from app.session import Session
-from app.world_view import build_world, view_of
+from app.lab.experiment import overshoot
+from app.realtime import compare
+from app.realtime.autopilot import engage, engaged
+from app.realtime.compare import Plan, along_past, next_action
+from app.realtime.session import Session
+from app.realtime.world_view import build_world, view_of
 from scenes.arm import arm_preset
 
 # ----------------------------------------------------------------- pure

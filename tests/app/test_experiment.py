@@ -9,7 +9,7 @@ from collections import Counter
 import pytest
 
 from app.cli import main
-from app.experiment import device_unavailable, run_experiment, trial_plan
+from app.lab.experiment import device_unavailable, run_experiment, trial_plan
 
 
 def test_plan_is_every_setting_and_target_once_per_block():
@@ -133,9 +133,9 @@ def test_arm_flags_reach_every_participant_and_run_json(tmp_path):
 
 
 def test_all_runs_one_pool_and_writes_a_folder_per_experiment(tmp_path, monkeypatch):
-    import app.experiment
+    import app.lab.experiment
 
-    monkeypatch.setattr(app.experiment, "NAMES", ("III", "IV"))  # keep it small
+    monkeypatch.setattr(app.lab.experiment, "NAMES", ("III", "IV"))  # keep it small
     code = main(
         [
             "experiment",

@@ -8,7 +8,7 @@ import json
 
 import pytest
 
-from app import sweep
+from app.lab import sweep
 
 
 def test_H_values_are_log_spaced():

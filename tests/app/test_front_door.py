@@ -14,9 +14,9 @@ import urllib.request
 import pytest
 import websockets.exceptions
 
-from app.front_door import FrontDoor, PortInUse, is_loopback
-from app.serve import DemoServer
-from app.viewer import free_port
+from app.telemetry.viewer import free_port
+from app.web.front_door import FrontDoor, PortInUse, is_loopback
+from app.web.server import DemoServer
 
 from .raw_client import become_a_tab, connect, drain
 

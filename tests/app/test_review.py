@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 import rerun as rr
 
-from app import review
-from app.telemetry import Telemetry
+from app.telemetry import review
+from app.telemetry.recorder import Telemetry
 from tests.app.test_telemetry import SETTINGS, synthetic
 from tests.app.test_telemetry_live import assert_loopback_only, wait_for
 

@@ -9,7 +9,7 @@ import time
 import numpy as np
 import pytest
 
-from app.session import Session
+from app.realtime.session import Session
 from scenes.sample import FIELDS, Sample
 from scenes.world import make_world
 

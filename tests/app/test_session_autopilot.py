@@ -6,9 +6,9 @@ import math
 
 import pytest
 
-from app.autopilot import Autopilot, carry_over, disengage, engage, engaged
-from app.session import Session
-from app.world_view import build_world, view_of
+from app.realtime.autopilot import Autopilot, carry_over, disengage, engage, engaged
+from app.realtime.session import Session
+from app.realtime.world_view import build_world, view_of
 
 
 def _run(session: Session, t0: float, seconds: float, dt: float = 0.05) -> list:
@@ -122,7 +122,7 @@ def test_bad_autopilot_parameters():
 def test_the_persons_own_arm_is_kept_apart_from_the_participants():
     from dataclasses import replace
 
-    from app.autopilot import carry_arm, own_arm, set_own_arm
+    from app.realtime.autopilot import carry_arm, own_arm, set_own_arm
     from scenes.arm import arm_preset
 
     w = build_world("B", "positioning")

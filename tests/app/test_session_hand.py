@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from app.session import Session
+from app.realtime.session import Session
 from scenes.world import make_world
 
 

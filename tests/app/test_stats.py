@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from app.stats import format_tables, mean_sd, paired_t, stars, summarize, two_sided_p
+from app.lab.stats import format_tables, mean_sd, paired_t, stars, summarize, two_sided_p
 
 
 def test_hand_computed_example():

@@ -9,11 +9,11 @@ from pathlib import Path
 
 import pytest
 
-from app.paths import recordings_dir
-from app.serve import DEFAULT_RECORDINGS, add_parser
-from app.session import Session
-from app.tab_record import TabRecorder
-from app.world_view import build_world
+from app.cli.paths import recordings_dir
+from app.realtime.session import Session
+from app.realtime.world_view import build_world
+from app.web.server import DEFAULT_RECORDINGS, add_parser
+from app.web.tab_record import TabRecorder
 from tests.app.test_telemetry import read_back, series
 
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import rerun as rr
 
-from app.schema import SATURATED, SCHEMA_ENTITIES, SIGNALS, TAU, TIMELINE, sim_time_ns
-from app.telemetry import Telemetry
+from app.telemetry.recorder import Telemetry
+from app.telemetry.schema import SATURATED, SCHEMA_ENTITIES, SIGNALS, TAU, TIMELINE, sim_time_ns
 from scenes.sample import FIELDS, Sample, samples_to_array
 
 T = 1.0 / 1600.0

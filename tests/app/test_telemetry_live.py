@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from app.telemetry import Telemetry
-from app.viewer import start_web_viewer, stop_shared_web_viewers
+from app.telemetry.recorder import Telemetry
+from app.telemetry.viewer import start_web_viewer, stop_shared_web_viewers
 from tests.app.test_telemetry import SETTINGS, read_back, series, synthetic
 
 RERUN_DEFAULT_PORT = 9876

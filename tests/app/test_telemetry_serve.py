@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.schema import SATURATED, SIGNALS
-from app.viewer import free_port
+from app.telemetry.schema import SATURATED, SIGNALS
+from app.telemetry.viewer import free_port
 from tests.app.test_telemetry import read_back, series
 from tests.e2e.chromium import CHROMIUM, CHROMIUM_ARGS, VIEWPORT
 

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.schema import SATURATED, SIGNALS, TAU, sim_time_ns
-from app.telemetry_feed import WorldFeed, recorder_for_world, settings_of
+from app.telemetry.feed import WorldFeed, recorder_for_world, settings_of
+from app.telemetry.schema import SATURATED, SIGNALS, TAU, sim_time_ns
 from scenes.presets import get_setting
 from scenes.sample import FIELDS, samples_to_array
 from scenes.scripted import ScriptedHand, run_trial
@@ -125,8 +125,8 @@ def test_serve_hooks_record_each_tab_to_its_own_file(tmp_path: Path) -> None:
     """attach_to_server with real Sessions stepped by hand (the server's hooks, no viser)."""
     from types import SimpleNamespace
 
-    from app.session import Session
-    from app.telemetry_feed import attach_to_server
+    from app.realtime.session import Session
+    from app.telemetry.feed import attach_to_server
 
     server = SimpleNamespace(session_hooks=[], close_hooks=[], device="B", task="positioning")
     args = SimpleNamespace(record=str(tmp_path / "serve.rrd"), rerun="off")
@@ -182,8 +182,8 @@ def test_a_new_world_in_the_same_session_continues_the_timeline(tmp_path: Path) 
 
 def test_record_session_starts_and_stops_mid_session(tmp_path: Path) -> None:
     """A Record toggle: recording starts and stops while the session runs on."""
-    from app.session import Session
-    from app.telemetry_feed import record_session, recording_path
+    from app.realtime.session import Session
+    from app.telemetry.feed import record_session, recording_path
 
     world = make_world(experiment="III", setting="C2", seed=0, driver=ScriptedHand())
     session = Session(world, clock=lambda: 0.0)

@@ -19,12 +19,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from app.results import ResultsTable
-from app.serve import SCENES, DemoServer, add_parser
-from app.ui import beep_wav
-from app.viewer import free_port
-from app.workspace_view import workspace_frame
-from app.world_view import build_world, view_of
+from app.realtime.world_view import build_world, view_of
+from app.telemetry.viewer import free_port
+from app.web.page import beep_wav
+from app.web.results import ResultsTable
+from app.web.server import SCENES, DemoServer, add_parser
+from app.web.workspace import workspace_frame
 from scenes.presets import experiment_for
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -55,7 +55,7 @@ def test_bad_scene_or_setting_is_a_clear_error():
 def test_serve_prints_the_url_serves_the_page_and_stops_on_sigterm():
     port = free_port()
     proc = subprocess.Popen(
-        [sys.executable, "-m", "app.serve", "--port", str(port)],
+        [sys.executable, "-m", "app.web.server", "--port", str(port)],
         cwd=ROOT,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
@@ -118,8 +118,8 @@ def test_beep_is_a_short_wav():
 
 def test_serve_with_record_writes_an_rrd_per_tab(tmp_path):
     """--record: the telemetry hook gets each tab's session (no browser: a fake tab)."""
-    from app.serve import attach_telemetry
-    from app.session import Session
+    from app.realtime.session import Session
+    from app.web.server import attach_telemetry
 
     server = DemoServer(port=free_port(), verbose=False)
     try:
@@ -142,7 +142,7 @@ def test_serve_with_record_writes_an_rrd_per_tab(tmp_path):
 
 
 def test_force_sound_follows_the_force_and_is_silent_when_it_hardly_pushes():
-    from app.ui import SOUND_LEVELS, force_level, force_tone, tone_step
+    from app.web.page import SOUND_LEVELS, force_level, force_tone, tone_step
     from scenes.presets import get_setting
     from scenes.sample import Sample
 
@@ -167,7 +167,7 @@ def test_force_sound_follows_the_force_and_is_silent_when_it_hardly_pushes():
 
 
 def test_arm_fields_widen_the_cited_ranges_and_the_arm_line_says_it():
-    from app.ui import ARM_FIELDS, PAGE_SPAN, arm_line
+    from app.web.page import ARM_FIELDS, PAGE_SPAN, arm_line
     from scenes.arm import ARM_RANGES, arm_preset
 
     for name in ("mass", "stiffness"):
@@ -180,8 +180,8 @@ def test_arm_fields_widen_the_cited_ranges_and_the_arm_line_says_it():
 
 
 def test_compare_table_has_a_row_per_setting_with_its_numbers():
-    from app import compare
-    from app.ui import compare_table
+    from app.realtime import compare
+    from app.web.page import compare_table
 
     w = build_world("B", "positioning")
     c = compare.start(w, arm="normal")

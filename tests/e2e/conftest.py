@@ -18,7 +18,7 @@ from collections.abc import Callable, Iterator
 
 import pytest
 
-from app.viewer import free_port
+from app.telemetry.viewer import free_port
 
 from .chromium import CHROMIUM, CHROMIUM_ARGS, VIEWPORT
 
@@ -106,7 +106,7 @@ def world_xy(page, x: float, y: float, z: float = 0.0) -> tuple[float, float]:
 
 
 def number_box(page, field):
-    """The text box of an `app.numbers.NumberField`: the input of the form its label is in."""
+    """The text box of an `app.web.numbers.NumberField`: the input of the form its label is in."""
     label = page.locator(f'label[for="{field.handle._impl.uuid}"]')
     return label.locator("xpath=ancestor::form[1]//input")
 
@@ -149,7 +149,7 @@ def browser(playwright_instance) -> Iterator[Browser]:
 @pytest.fixture
 def demo():
     """The demonstrator on a free port (stopped after the test)."""
-    from app.serve import DemoServer
+    from app.web.server import DemoServer
 
     server = DemoServer(port=free_port(), verbose=False)
     try:

@@ -12,7 +12,7 @@ import time
 import numpy as np
 import pytest
 
-from app.workspace_view import Z_HAND, Z_POINTER, Z_PROXY, Z_TOOL
+from app.web.workspace import Z_HAND, Z_POINTER, Z_PROXY, Z_TOOL
 from scenes.arm import PAGE_DEFAULT_ARM, arm_preset
 
 from .conftest import drag, node_xy, number_box, open_tab, view, wait_for, world_xy

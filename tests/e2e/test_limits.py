@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from app.capacity import Limits
+from app.web.capacity import Limits
 from tests.app.raw_client import become_a_tab, connect, drain
 from tests.app.test_telemetry import read_back, series
 
@@ -14,7 +14,7 @@ pytestmark = pytest.mark.browser
 
 
 def test_a_tab_over_the_limit_sees_server_full_and_gets_no_session(browser):
-    from app.serve import DemoServer
+    from app.web.server import DemoServer
 
     server = DemoServer(port=free_port(), verbose=False, recordings=None,
                         limits=Limits(max_sessions=1))  # fmt: skip
@@ -36,7 +36,7 @@ def test_a_tab_over_the_limit_sees_server_full_and_gets_no_session(browser):
 
 
 def test_a_recording_at_its_cap_closes_cleanly_and_the_page_says_why(browser, tmp_path):
-    from app.serve import DemoServer
+    from app.web.server import DemoServer
 
     folder = tmp_path / "recordings"
     server = DemoServer(port=free_port(), verbose=False, recordings=folder,

@@ -21,7 +21,7 @@ pytestmark = pytest.mark.browser
 @pytest.fixture
 def recording_demo(tmp_path):
     """The demonstrator with its Record toggle writing to tmp_path/recordings."""
-    from app.serve import DemoServer
+    from app.web.server import DemoServer
 
     server = DemoServer(port=free_port(), verbose=False, recordings=tmp_path / "recordings")
     try:

@@ -11,8 +11,8 @@ import time
 
 import pytest
 
-from app.numbers import format_number
-from app.ui import ARM_FIELDS, RANGES
+from app.web.numbers import format_number
+from app.web.page import ARM_FIELDS, RANGES
 
 from .conftest import number_box, open_tab, view, wait_for
 

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app import compare
-from app.autopilot import engaged, own_arm
+from app.realtime import compare
+from app.realtime.autopilot import engaged, own_arm
 from scenes.presets import experiment_for
 
 
@@ -33,7 +33,7 @@ class WorldView:
     setting: object  # scenes.presets.Setting
     hand: object  # scenes.arm.ArmState (x, y the hand; ux, uy the pointer)
     hand_params: object  # scenes.arm.ArmParams of the hand now
-    arm_params: object  # scenes.arm.ArmParams, the person's own (app.autopilot.own_arm)
+    arm_params: object  # scenes.arm.ArmParams, the person's own (app.realtime.autopilot.own_arm)
     centre: tuple[float, float]
     targets: tuple[tuple[float, float], ...]
     target: int | None
@@ -43,8 +43,8 @@ class WorldView:
     curve: np.ndarray | None  # (n, 2) Lissajous points (tracking)
     segments: tuple  # device links to draw
     results: tuple  # TrialResult, all of this world
-    autopilot: bool = False  # a virtual participant drives the hand (app/autopilot.py)
-    compare: object = None  # app.compare.CompareView of the last Compare H, or None
+    autopilot: bool = False  # a virtual participant drives the hand (app/realtime/autopilot.py)
+    compare: object = None  # app.realtime.compare.CompareView of the last Compare H, or None
 
 
 def view_of(world) -> WorldView:

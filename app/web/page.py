@@ -7,10 +7,10 @@ a trial). Nothing here steps the world or touches its pymunk space.
 `Page.refresh(snapshot)` redraws from the latest session snapshot, 30-60
 times a second, inside `client.atomic()`.
 
-The page is the workspace (app/workspace_view.py: the paper's screen seen
+The page is the workspace (app/web/workspace.py: the paper's screen seen
 from above, with the forces, proxy and hand drawn) beside the panel, which
-holds the live plots (app/ui_plots.py); what it reads of a world is a
-`WorldView` (app/world_view.py).
+holds the live plots (app/web/plots.py); what it reads of a world is a
+`WorldView` (app/realtime/world_view.py).
 
 Dragging the tool is the human force: on press the hand grabs the tool, the
 pointer (offset so the tool does not jump to it) is the arm's equilibrium
@@ -21,19 +21,19 @@ push shows as their offsets while you drag. The "Arm" folder chooses the
 person's arm: a preset (relaxed / normal / stiff / rigid, with the device's
 grip), the feed-forward internal model, and each parameter.
 
-"Compare H" (app/compare.py) lets the autopilot's virtual person reach one
+"Compare H" (app/realtime/compare.py) lets the autopilot's virtual person reach one
 target under C0, C1, C2, C3 in turn, live, and overlays the four paths with
 their T, D and overshoot; any other choice or a drag cancels it. Optional
 aids that change no physics: the proxy displacement e drawn magnified
 (device B) and a force sound whose pitch and loudness follow |f|.
 
 "Autopilot (virtual participant)" hands the grip to a virtual participant
-(app/autopilot.py) that also starts trial after trial, for a demonstration
+(app/realtime/autopilot.py) that also starts trial after trial, for a demonstration
 without dragging; a drag takes over (the autopilot goes off), and a change of
 task or device keeps it on, driving the new world.
 
 "Record (.rrd)" hands this tab's session to its recorder (`Page.on_record`,
-app/tab_record.py, wired by app/serve.py), which writes a new timestamped
+app/web/tab_record.py, wired by app/web/server.py), which writes a new timestamped
 `.rrd` and reports back with `show_recording` / `record_failed`.
 """
 
@@ -52,14 +52,14 @@ from dataclasses import replace
 import numpy as np
 import viser
 
-from app import compare
-from app.autopilot import carry_arm, carry_over, disengage, engage, own_arm, set_own_arm
-from app.numbers import NumberField
-from app.results import ResultsTable
-from app.session import Session, Snapshot
-from app.ui_plots import ComparePlot, LivePlots
-from app.workspace_view import COMPARE_COLORS, Workspace
-from app.world_view import WorldView, build_world, five_bar_available
+from app.realtime import compare
+from app.realtime.autopilot import carry_arm, carry_over, disengage, engage, own_arm, set_own_arm
+from app.realtime.session import Session, Snapshot
+from app.realtime.world_view import WorldView, build_world, five_bar_available
+from app.web.numbers import NumberField
+from app.web.plots import ComparePlot, LivePlots
+from app.web.results import ResultsTable
+from app.web.workspace import COMPARE_COLORS, Workspace
 from scenes.arm import (
     ARM_PRESETS,
     ARM_RANGES,
@@ -72,7 +72,7 @@ from scenes.arm import (
 log = logging.getLogger(__name__)
 
 # What the controls accept: (unit, low, high, step). Values outside get a
-# visible message and change nothing. Typed values are parsed by app/numbers.py.
+# visible message and change nothing. Typed values are parsed by app/web/numbers.py.
 RANGES: dict[str, tuple[str, float, float, float]] = {
     "K": ("N/m", 1e-3, 1e6, 1.0),
     "B": ("N s/m", 0.0, 1e5, 0.1),
@@ -252,7 +252,7 @@ class Page:
 
     def number_field(self, label: str, name: str, unit: str, lo: float, hi: float,
                      on_value: Callable[[float], None]) -> NumberField:  # fmt: skip
-        """A numeric field parsed as typed (app/numbers.py): one call per field."""
+        """A numeric field parsed as typed (app/web/numbers.py): one call per field."""
         field = NumberField(self.client.gui, f"{label} ({unit})", name=name, unit=unit,
                             lo=lo, hi=hi, on_value=on_value)  # fmt: skip
         field.handle.on_update(lambda e: self.touch() if e.client is not None else None)
@@ -853,7 +853,7 @@ class Page:
 
 
 def compare_table(c) -> str:
-    """HTML table of a comparison (`app.compare.CompareView`): legend swatch, setting,
+    """HTML table of a comparison (`app.realtime.compare.CompareView`): legend swatch, setting,
     T (s), D (mm), overshoot (mm); a row per setting, "..." until it is run."""
     done = {r.setting: r for r in c.rows}
     head = "".join(

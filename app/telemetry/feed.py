@@ -18,7 +18,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from app.telemetry import Telemetry
+from app.telemetry.recorder import Telemetry
 from scenes.sample import Sample
 
 log = logging.getLogger(__name__)
@@ -114,7 +114,7 @@ def recording_path(folder: str | os.PathLike[str], label: str = "session") -> Pa
 def record_session(
     session: object, path: str | os.PathLike[str], *, scene: str = "", **kw: object
 ) -> Callable[[], Path]:
-    """Start recording a (running) `app.session.Session` to path now, e.g. from a
+    """Start recording a (running) `app.realtime.session.Session` to path now, e.g. from a
     Record toggle; returns `stop()`, which detaches, closes the file and returns
     its path. Keyword arguments go to `Telemetry` (live=..., plots=...)."""
     settings, device = session.call(lambda w: (settings_of(w, scene), w.device.name))
@@ -137,7 +137,7 @@ def attach_to_server(
     """`serve --record PATH.rrd --rerun web|spawn|off`: one Telemetry per browser tab.
 
     Adds a session hook (a `WorldFeed` listener on the tab's session) and a close
-    hook (closes that tab's Telemetry) to the `app.serve.DemoServer`. The first
+    hook (closes that tab's Telemetry) to the `app.web.server.DemoServer`. The first
     tab records to PATH.rrd, later tabs to PATH-2.rrd, PATH-3.rrd, ... The tab
     gets `tab.telemetry` (and `tab.rerun_url`, the web viewer link, with
     --rerun web). Returns a function that closes every recording (for Ctrl-C /

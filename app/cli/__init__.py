@@ -12,12 +12,12 @@ import sys
 
 # subcommand -> module under app/
 COMMANDS = {
-    "serve": "app.serve",
-    "simulate": "app.simulate",
-    "experiment": "app.experiment",
-    "sweep": "app.sweep",
-    "review": "app.review",
-    "bench": "app.bench",
+    "serve": "app.web.server",
+    "simulate": "app.cli.simulate",
+    "experiment": "app.lab.experiment",
+    "sweep": "app.lab.sweep",
+    "review": "app.telemetry.review",
+    "bench": "app.lab.bench",
 }
 
 

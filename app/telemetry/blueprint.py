@@ -16,7 +16,7 @@ from __future__ import annotations
 import rerun as rr
 import rerun.blueprint as rrb
 
-from app.schema import TIMELINE
+from app.telemetry.schema import TIMELINE
 
 WINDOW_S = 5.0  # live plots show the last 5 s of sim time
 

@@ -1,7 +1,7 @@
 """What the teaching layout shows beyond the schema, and how every series looks.
 
 The static styles (names, colours, step interpolation) of the plotted series,
-and, per stream, the extras that only `app/blueprint.py` needs: |f| and |e|
+and, per stream, the extras that only `app/telemetry/blueprint.py` needs: |f| and |e|
 (`derived/norms`), the limits (`limits`: F, F/K, F_tau) and the workspace
 paths and points (`workspace/*`). `Telemetry` sends them after each batch's
 signals unless `plots=False`.
@@ -15,8 +15,8 @@ from collections.abc import Iterator, Mapping
 import numpy as np
 import rerun as rr
 
-from app.schema import COLUMN, DERIVED, LIMITS, SATURATED, SIGNAL_COLUMNS, TAU
-from app.telemetry_columns import Times, points, scalars, strips
+from app.telemetry.columns import Times, points, scalars, strips
+from app.telemetry.schema import COLUMN, DERIVED, LIMITS, SATURATED, SIGNAL_COLUMNS, TAU
 
 DERIVED_EVERY = 4  # |f| and |e| are logged every 4th sample (400 Hz at T = 1/1600 s)
 WORKSPACE_EVERY = 16  # workspace paths keep every 16th sample (100 Hz at T = 1/1600 s)

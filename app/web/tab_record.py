@@ -2,7 +2,7 @@
 
 `TabRecorder.want(on)` is all a viser callback calls: it only sets the wanted
 state and, if needed, starts a short-lived worker thread, which opens or closes
-the recording (`app.telemetry_feed.record_session`, file only: the `--rerun`
+the recording (`app.telemetry.feed.record_session`, file only: the `--rerun`
 live stream is separate). Each recording goes to a new timestamped file
 `<label>-YYYYmmdd-HHMMSS.rrd` in the recordings folder, created on first use.
 The worker reports through `on_status(text)` ("Recording to ...", "Saved ...")
@@ -53,7 +53,7 @@ def _mb(n: float) -> str:
 
 
 class TabRecorder:
-    """Records a running `app.session.Session` while wanted.
+    """Records a running `app.realtime.session.Session` while wanted.
 
     folder: where the `.rrd` files go; label: the file name's prefix (`tab3`);
     scene: returns the scene logged with the settings, asked at each start.
@@ -134,7 +134,7 @@ class TabRecorder:
                 self._finish(report=True)
 
     def _start(self) -> None:
-        from app.telemetry_feed import record_session, recording_path  # imports rerun
+        from app.telemetry.feed import record_session, recording_path  # imports rerun
 
         try:
             self.folder.mkdir(exist_ok=True)  # the parent must exist (checked by serve)

@@ -12,7 +12,7 @@ protocol's). A trial ends as the task says (within tolerance for the dwell);
 one still running `TRIAL_TIMEOUT` s after its start beep is aborted and its
 row says "not reached". Each row holds T and D (the task's) and the overshoot,
 the largest distance the tool went past the target along home -> target (as
-`app.experiment.overshoot`), and the path for the overlay. The task's results
+`app.lab.experiment.overshoot`), and the path for the overlay. The task's results
 label these trials "C2 (Compare H)" and so on (`is_compare_trial`).
 
 The participant's arm: preset `arm` of scenes/arm.py with `feedforward` (the
@@ -289,7 +289,7 @@ def start(world, **options) -> Compare:
 
     Any driver holding the grip (the autopilot) lets go first, so the person's
     own arm is the one restored at the end."""
-    from app.autopilot import disengage
+    from app.realtime.autopilot import disengage
 
     Compare(world, **options)  # bad options raise before anything changes
     cancel(world, "a new comparison")

@@ -1,8 +1,8 @@
 """Rerun telemetry: one session's signals, settings and trials, live and/or to a `.rrd`.
 
-What a recording holds is `app.schema` (Contract 3); the teaching extras and
-the series styles are `app.telemetry_plots`; the viewers are `app.viewer`; the
-glue to worlds, sessions and the server is `app.telemetry_feed`.
+What a recording holds is `app.telemetry.schema` (Contract 3); the teaching extras and
+the series styles are `app.telemetry.plots`; the viewers are `app.telemetry.viewer`; the
+glue to worlds, sessions and the server is `app.telemetry.feed`.
 
 One `Telemetry` owns one `rr.RecordingStream` per sink (never rerun's global one:
 several sessions share a server process). Samples are buffered and sent in
@@ -26,8 +26,10 @@ from typing import Literal
 import numpy as np
 import rerun as rr
 
-from app.blueprint import make_blueprint
-from app.schema import (
+from app.telemetry.blueprint import make_blueprint
+from app.telemetry.columns import Times, scalars
+from app.telemetry.plots import NO_LIMITS, STYLES, Plots, limits_of, styles
+from app.telemetry.schema import (
     COLUMN,
     SATURATED,
     SIGNAL_COLUMNS,
@@ -36,9 +38,13 @@ from app.schema import (
     TIMELINE,
     sim_time_ns,
 )
-from app.telemetry_columns import Times, scalars
-from app.telemetry_plots import NO_LIMITS, STYLES, Plots, limits_of, styles
-from app.viewer import ViewerProcess, free_port, shared_web_viewer, start_native_viewer, url_host
+from app.telemetry.viewer import (
+    ViewerProcess,
+    free_port,
+    shared_web_viewer,
+    start_native_viewer,
+    url_host,
+)
 from scenes.sample import FIELDS, Sample
 
 log = logging.getLogger(__name__)

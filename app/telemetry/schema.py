@@ -10,7 +10,7 @@
                                    trial start / end, on sim_time
     trials/active                  rr.Scalars [1 inside a trial, 0 outside]
 
-and, for the teaching layout only (`app/blueprint.py`, `app/telemetry_plots.py`):
+and, for the teaching layout only (`app/telemetry/blueprint.py`, `app/telemetry/plots.py`):
 
     derived/norms      rr.Scalars [|f|, |e|], every DERIVED_EVERY-th sample
     limits             rr.Scalars [F, -F, F/K, -F/K, F_tau, -F_tau] at each batch's end and

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import viser
 
-from app.session import Snapshot
+from app.realtime.session import Snapshot
 from scenes.sample import FIELDS
 
 PLOT_SECONDS = 4.0  # live plot window, s
@@ -120,7 +120,7 @@ class ComparePlot:
         )
 
     def draw(self, c, rate: float) -> None:
-        """Plot comparison `c` (`app.compare.CompareView`); `rate`: path points per s."""
+        """Plot comparison `c` (`app.realtime.compare.CompareView`); `rate`: path points per s."""
         paths = {r.setting: r.path for r in c.rows}
         if c.current is not None:
             paths[c.current] = c.live

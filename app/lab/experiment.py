@@ -411,15 +411,15 @@ def write_outputs(folder: str | Path, result: dict) -> list[Path]:
 
 
 def write_recordings(folder: Path, result: dict) -> list[Path]:
-    """One .rrd (Contract 3, via app.telemetry) per recorded participant: its measured
+    """One .rrd (Contract 3, via app.telemetry.recorder) per recorded participant: its measured
     trials on one sim_time line, each with its setting and trial marks."""
     todo = [p for p in result["participants"] if p["recorded"]]
     if not todo:
         return []
     try:
-        from app.telemetry import Telemetry
+        from app.telemetry.recorder import Telemetry
     except ImportError as exc:  # telemetry not there: everything else is written
-        print(f"no .rrd written: app.telemetry is not available ({exc})", file=sys.stderr)
+        print(f"no .rrd written: app.telemetry.recorder is not available ({exc})", file=sys.stderr)
         return []
     from scenes.presets import get_experiment
 

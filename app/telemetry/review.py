@@ -2,7 +2,7 @@
 
 A native rerun viewer when a display exists (DISPLAY / WAYLAND_DISPLAY), else
 rerun's web viewer (from the installed wheel) on 127.0.0.1, with its address
-printed. The layout is `app.blueprint.make_blueprint(live=False)`, written to a
+printed. The layout is `app.telemetry.blueprint.make_blueprint(live=False)`, written to a
 temporary `.rbl` for the recording's application id and loaded next to it.
 """
 
@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:  # rerun is imported when reviewing, not when the CLI parses arguments
     import rerun as rr
 
-    from app.viewer import ViewerProcess
+    from app.telemetry.viewer import ViewerProcess
 
 EXIT_BAD_INPUT = 2  # exit code for a missing or unreadable recording
 
@@ -54,7 +54,7 @@ def check_recording(path: str | Path) -> tuple[list[str], bool]:
 
 
 def _has_tau(reader: rr.chunk.RrdReader) -> bool:
-    from app.schema import TAU
+    from app.telemetry.schema import TAU
 
     try:
         return f"/{TAU}" in set(reader.store().schema().entity_paths())
@@ -64,7 +64,7 @@ def _has_tau(reader: rr.chunk.RrdReader) -> bool:
 
 def write_blueprints(app_ids: list[str], has_tau: bool, folder: Path) -> list[Path]:
     """The review layout as one `.rbl` per application id, in folder."""
-    from app.blueprint import make_blueprint
+    from app.telemetry.blueprint import make_blueprint
 
     paths = []
     for i, app_id in enumerate(app_ids):
@@ -83,7 +83,7 @@ def start_review(
     Returns (viewer process, web address or None, the temporary folder holding
     the layout; keep it until the viewer has read it). Raises ReviewError.
     """
-    from app.viewer import ViewerProcess, free_port, has_display, start_web_viewer
+    from app.telemetry.viewer import ViewerProcess, free_port, has_display, start_web_viewer
 
     app_ids, has_tau = check_recording(path)
     tmp = tempfile.TemporaryDirectory(prefix="haptic-guide-review-")

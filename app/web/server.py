@@ -8,20 +8,20 @@
 
 One viser server; every browser tab is a client with its own `Session` (a
 world stepped in real time on its own thread), its own scene and GUI
-(`app.ui.Page`) and a refresh thread that redraws the page at `REFRESH_HZ`.
+(`app.web.page.Page`) and a refresh thread that redraws the page at `REFRESH_HZ`.
 A tab that closes stops its threads and frees its world. An error in one
 tab's session or page is logged and shown in that tab only.
 
 `session_hooks` are called with every new `TabApp` (and `close_hooks` when it
 goes): the telemetry layer attaches its recorder there (`--record`,
-`--rerun`). The page's Record toggle is each tab's own `app.tab_record.TabRecorder`:
+`--rerun`). The page's Record toggle is each tab's own `app.web.tab_record.TabRecorder`:
 tab n writes `tabN-YYYYmmdd-HHMMSS.rrd` files to `--recordings DIR` (default
 `recordings/` in the current folder, created on first use); a tab that closes
 closes its file.
 
-The front door (`app.front_door`) refuses requests from other origins and, on a
+The front door (`app.web.front_door`) refuses requests from other origins and, on a
 non-loopback `--host` (or with `--token`), without the join token. Sessions are
-bounded (`app.capacity`): a tab over `--max-sessions` or the per-address limit
+bounded (`app.web.capacity`): a tab over `--max-sessions` or the per-address limit
 gets a "server full" message and no session; a session without input pauses
 after `--idle-pause` s and is freed after `--idle-timeout` s (the tab can start
 a fresh one). A taken `--port` is an error (exit 2) unless `--port 0` / `auto`.
@@ -44,7 +44,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from app.capacity import (
+from app.cli.paths import recordings_dir, rrd_output
+from app.web.capacity import (
     DEFAULT_IDLE_FREE_S,
     DEFAULT_IDLE_PAUSE_S,
     DEFAULT_MAX_PER_ADDRESS,
@@ -52,8 +53,7 @@ from app.capacity import (
     Limits,
     minutes,
 )
-from app.paths import recordings_dir, rrd_output
-from app.tab_record import DEFAULT_BUDGET_BYTES, DEFAULT_MAX_BYTES
+from app.web.tab_record import DEFAULT_BUDGET_BYTES, DEFAULT_MAX_BYTES
 
 if TYPE_CHECKING:  # viser is imported when serving, not when the CLI parses arguments
     import viser
@@ -94,10 +94,10 @@ class TabApp:
         max_recording_bytes: int = DEFAULT_MAX_BYTES,
         recordings_budget_bytes: int = DEFAULT_BUDGET_BYTES,
     ) -> None:
-        from app.session import Session
-        from app.tab_record import TabRecorder
-        from app.ui import Page
-        from app.world_view import build_world, view_of
+        from app.realtime.session import Session
+        from app.realtime.world_view import build_world, view_of
+        from app.web.page import Page
+        from app.web.tab_record import TabRecorder
 
         self.client = client
         self.session = Session(
@@ -211,7 +211,7 @@ class DemoServer:
     """The viser server and its tabs. `stop()` closes everything.
 
     port 0: a free port picked by the OS; a taken port raises
-    `app.front_door.PortInUse` unless next_free_port. token: the join token
+    `app.web.front_door.PortInUse` unless next_free_port. token: the join token
     (None: none needed on loopback; a random one is made for a non-loopback
     host). limits: sessions in all, per address, idle pause / free.
     """
@@ -231,9 +231,9 @@ class DemoServer:
         max_recording_bytes: int = DEFAULT_MAX_BYTES,
         recordings_budget_bytes: int = DEFAULT_BUDGET_BYTES,
     ) -> None:
-        from app.front_door import FrontDoor, is_loopback, new_token, start_viser
-        from app.workspace_view import CAMERA_FOV, camera_height, workspace_frame
-        from app.world_view import build_world, view_of
+        from app.realtime.world_view import build_world, view_of
+        from app.web.front_door import FrontDoor, is_loopback, new_token, start_viser
+        from app.web.workspace import CAMERA_FOV, camera_height, workspace_frame
         from scenes.presets import experiment_for, get_setting
 
         if scene not in SCENES:
@@ -301,7 +301,7 @@ class DemoServer:
         bind, this machine's host name."""
         import socket
 
-        from app.viewer import url_host
+        from app.telemetry.viewer import url_host
 
         host = self.viser.get_host()
         if host in ("0.0.0.0", "::", ""):
@@ -312,7 +312,7 @@ class DemoServer:
     @property
     def local_url(self) -> str:
         """The address on this machine (loopback for wildcard binds), with the token."""
-        from app.viewer import url_host
+        from app.telemetry.viewer import url_host
 
         host = self.viser.get_host()
         host = {"0.0.0.0": "127.0.0.1", "::": "::1", "": "127.0.0.1"}.get(host, host)
@@ -322,7 +322,7 @@ class DemoServer:
     async def _on_connect(self, client: viser.ClientHandle) -> None:
         """viser's connect callback, on its event loop: note the websocket's address
         (the front door's `CONNECTION`), then admit the tab on a worker thread."""
-        from app.front_door import CONNECTION
+        from app.web.front_door import CONNECTION
 
         peer = getattr(CONNECTION.get(), "remote_address", None)
         address = str(peer[0]) if peer else None
@@ -600,7 +600,7 @@ def _count(text: str) -> int:
 
 def _seconds(text: str) -> float:
     """argparse type: seconds >= 0 (0: off), as typed (6e2, 1/2 too)."""
-    from app.numbers import parse_number
+    from app.web.numbers import parse_number
 
     try:
         return parse_number(text, "the time", "s", 0.0, 1e7)
@@ -610,7 +610,7 @@ def _seconds(text: str) -> float:
 
 def _megabytes(text: str) -> float:
     """argparse type: a size in MB > 0."""
-    from app.numbers import parse_number
+    from app.web.numbers import parse_number
 
     try:
         mb = parse_number(text, "the size", "MB", 0.0, 1e9)
@@ -622,14 +622,14 @@ def _megabytes(text: str) -> float:
 
 
 def attach_telemetry(server: DemoServer, args: argparse.Namespace) -> Callable[[], None] | None:
-    """--record / --rerun: one rerun Telemetry per tab (`app.telemetry_feed.attach_to_server`).
+    """--record / --rerun: one rerun Telemetry per tab (`app.telemetry.feed.attach_to_server`).
 
     Adds to `server.session_hooks` / `server.close_hooks`; returns a function
     that flushes and closes every recording, or None when neither flag is given.
     """
     if not getattr(args, "record", None) and getattr(args, "rerun", "off") in (None, "off"):
         return None
-    from app.telemetry_feed import attach_to_server  # rerun is imported only when asked for
+    from app.telemetry.feed import attach_to_server  # rerun is imported only when asked for
 
     return attach_to_server(server, args)
 
@@ -686,7 +686,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """`python -m app.serve` without the umbrella CLI."""
+    """`python -m app.web.server` without the umbrella CLI."""
     parser = argparse.ArgumentParser(prog="haptic-guide")
     sub = parser.add_subparsers(dest="command", required=True)
     add_parser(sub)

@@ -12,10 +12,10 @@ five-bar's links. The offsets pointer -> hand -> tool are the force made
 visible (pseudo-haptic feedback, Lecuyer et al. 2000): |h| / k_a and
 |h| / k_g at rest. Optionally the proxy displacement e drawn magnified
 (`e_gain`: the proxy marker at p + gain e), and the paths of the last
-Compare H (app/compare.py), one colour per setting.
+Compare H (app/realtime/compare.py), one colour per setting.
 
 `Workspace` owns the nodes of one client's scene and only draws: the page
-(app/ui.py) registers the drag callbacks on `n_grab`, `n_floor` and
+(app/web/page.py) registers the drag callbacks on `n_grab`, `n_floor` and
 `n_pd_grab` and calls `draw_geometry` on a new world, `draw_state` on every
 refresh, both inside `client.atomic()`.
 """
@@ -27,8 +27,8 @@ import math
 import numpy as np
 import viser
 
-from app.session import Snapshot
-from app.world_view import WorldView
+from app.realtime.session import Snapshot
+from app.realtime.world_view import WorldView
 from scenes.sample import FIELDS
 
 CAMERA_FOV = math.radians(30.0)  # vertical field of view, rad
@@ -349,7 +349,7 @@ class Workspace:
         self.n_trail.colors = colors
 
     def draw_compare(self, c, wall: float = 0.0) -> bool:
-        """The paths of a comparison (`app.compare.CompareView`, or None: nothing); the
+        """The paths of a comparison (`app.realtime.compare.CompareView`, or None: nothing); the
         running trial's path grows every LIVE_PATH_PERIOD s of `wall` time. True if
         anything was redrawn."""
         key = None

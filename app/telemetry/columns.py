@@ -14,7 +14,7 @@ import numpy as np
 import pyarrow as pa
 import rerun as rr
 
-from app.schema import TIMELINE
+from app.telemetry.schema import TIMELINE
 
 _SCALARS = rr.Scalars.descriptor_scalars()
 _STRIPS = rr.LineStrips2D.descriptor_strips()

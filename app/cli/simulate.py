@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from app.paths import rrd_output
+from app.cli.paths import rrd_output
 from scenes.arm import ARM_PRESETS, DEFAULT_FEEDFORWARD, PAGE_DEFAULT_ARM
 from scenes.presets import EXPERIMENTS, SETTING_NAMES
 
@@ -70,6 +70,6 @@ def run(args) -> int:
 def _recorder(args, world):
     if args.record is None:
         return None
-    from app.telemetry_feed import recorder_for_world
+    from app.telemetry.feed import recorder_for_world
 
     return recorder_for_world(world, path=args.record, scene=f"experiment {args.experiment}")
