@@ -25,7 +25,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.lab.experiment import default_workers, map_jobs, run_participant  # noqa: E402
+from app.lab.executors import default_workers, map_jobs  # noqa: E402
+from app.lab.experiment import run_participant  # noqa: E402
 from app.lab.stats import mean_sd  # noqa: E402
 from scenes.presets import get_experiment  # noqa: E402
 

@@ -24,8 +24,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from app.lab.executors import default_workers  # noqa: E402
 from app.lab.experiment import (  # noqa: E402
-    default_workers,
     device_unavailable,
     run_experiment,
     run_experiments,

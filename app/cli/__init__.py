@@ -1,4 +1,4 @@
-"""`haptic-guide` (also `python -m app`): one subcommand per module of app/.
+"""`haptic-guide` (also `python -m app`): one subcommand per module of app/cli/.
 
 Each subcommand module exposes `add_parser(subparsers)` and `run(args) -> int`
 and keeps heavy imports (viser, rerun) inside `run`.
@@ -10,14 +10,14 @@ import argparse
 import importlib
 import sys
 
-# subcommand -> module under app/
+# subcommand -> its module under app/cli/ (parses its arguments, calls into its room)
 COMMANDS = {
-    "serve": "app.web.server",
+    "serve": "app.cli.serve",
     "simulate": "app.cli.simulate",
-    "experiment": "app.lab.experiment",
-    "sweep": "app.lab.sweep",
-    "review": "app.telemetry.review",
-    "bench": "app.lab.bench",
+    "experiment": "app.cli.experiment",
+    "sweep": "app.cli.sweep",
+    "review": "app.cli.review",
+    "bench": "app.cli.bench",
 }
 
 

@@ -1,10 +1,12 @@
-"""`haptic-guide simulate`: one headless trial with the scripted hand; prints its metrics."""
+"""`haptic-guide simulate`: headless trials with the scripted hand (`app.lab.simulate`);
+prints their metrics."""
 
 from __future__ import annotations
 
 import argparse
 
 from app.cli.paths import rrd_output
+from app.lab.simulate import run_trials, scripted_world
 from scenes.arm import ARM_PRESETS, DEFAULT_FEEDFORWARD, PAGE_DEFAULT_ARM
 from scenes.presets import EXPERIMENTS, SETTING_NAMES
 
@@ -35,16 +37,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from scenes.arm import arm_preset
-    from scenes.scripted import ScriptedHand, run_trial
-    from scenes.world import make_world
-
     if args.trials < 1:
         raise ValueError(f"--trials must be >= 1, got {args.trials}")
-    world = make_world(args.experiment, args.setting, seed=args.seed, driver=ScriptedHand())
-    world.hand.params = arm = arm_preset(
-        args.arm, world.device.name, feedforward=args.feedforward == "on"
+    world = scripted_world(
+        args.experiment, args.setting, args.seed, args.arm, args.feedforward == "on"
     )
+    arm = world.hand.params
     recorder = _recorder(args, world)
     print(f"experiment {args.experiment}, setting {args.setting}: {world.setting.as_dict()}")
     print(
@@ -52,11 +50,7 @@ def run(args) -> int:
         f"k_a {arm.stiffness:g} N/m, b_a {arm.damping:g} N s/m, grip {arm.grip_stiffness:g} N/m"
     )
     try:
-        for i in range(args.trials):
-            result, samples = run_trial(world, args.target)
-            if recorder is not None:
-                recorder.log_samples(samples)
-                recorder.log_trial(result)
+        for i, result in enumerate(run_trials(world, args.trials, args.target, recorder)):
             metrics = "  ".join(f"{k} = {v:.4f}" for k, v in result.metrics().items())
             target = "" if result.target is None else f" target {result.target}"
             print(f"trial {i + 1}{target}: {metrics}")
@@ -70,6 +64,6 @@ def run(args) -> int:
 def _recorder(args, world):
     if args.record is None:
         return None
-    from app.telemetry.feed import recorder_for_world
+    from app.telemetry.feed import recorder_for_world  # imports rerun
 
     return recorder_for_world(world, path=args.record, scene=f"experiment {args.experiment}")

@@ -1,4 +1,4 @@
-"""`haptic-guide bench`: median cost per call of the hot paths, and the real-time factor.
+"""Median cost per call of the hot paths, and the real-time factor (`haptic-guide bench`).
 
 Each figure is the median over `--repeats` blocks of `--number` calls (us per
 call). Numbers, not pass/fail: these machines are shared and noisy, so
@@ -7,19 +7,9 @@ compare figures taken in one run.
 
 from __future__ import annotations
 
-import argparse
-import json
 import statistics
 import time
 from collections.abc import Callable
-
-
-def add_parser(sub) -> argparse.ArgumentParser:
-    p = sub.add_parser("bench", help="print the median cost per call of controllers and world step")
-    p.add_argument("--json", action="store_true", help="print one JSON object of name -> number")
-    p.add_argument("--number", type=int, default=20000, help="calls per block (default 20000)")
-    p.add_argument("--repeats", type=int, default=7, help="blocks (default 7)")
-    return p
 
 
 def median_us(fn: Callable[[], object], number: int, repeats: int) -> float:
@@ -86,16 +76,12 @@ def cases() -> dict[str, Callable[[], object]]:
     }
 
 
-def run(args) -> int:
-    if args.number < 1 or args.repeats < 1:
+def measure(number: int, repeats: int) -> dict[str, float]:
+    """name -> median us per call of every case, plus the real-time factors."""
+    if number < 1 or repeats < 1:
         raise ValueError("--number and --repeats must be >= 1")
-    out = {name: median_us(fn, args.number, args.repeats) for name, fn in cases().items()}
+    out = {name: median_us(fn, number, repeats) for name, fn in cases().items()}
     T = 1 / 1600
     out["real_time_factor_point_tool_T_1600Hz"] = T * 1e6 / out["world_step_point_tool_psmc_us"]
     out["real_time_factor_fivebar_T_1ms"] = 1e3 / out["world_step_fivebar_tl_psmc_us"]
-    if args.json:
-        print(json.dumps({k: round(v, 4) for k, v in out.items()}))
-    else:
-        for name, value in out.items():
-            print(f"{name:40s} {value:10.3f}")
-    return 0
+    return out

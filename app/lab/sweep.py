@@ -1,4 +1,4 @@
-"""`haptic-guide sweep`: the teaching demo of H versus overshoot.
+"""The teaching demo of H versus overshoot (`haptic-guide sweep`, `app.cli.sweep`).
 
 PSMC at the stiff K and the force limit F of the device's C2 setting
 (device B: K = 800 N/m for positioning as in Exp. III, 400 N/m for tracking
@@ -25,53 +25,16 @@ the best H of each arm marked).
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from pathlib import Path
 
-from .experiment import add_arm_args
+from app.lab.executors import map_jobs
+from app.lab.experiment import EXPERIMENT_TIMEOUT_S, run_participant
+from app.lab.figures import map_plot, sweep_plot
+from app.lab.stats import mean_sd
 
 PAIRS = {"A": ("I", "II"), "B": ("III", "IV")}
-
-
-def add_parser(sub) -> argparse.ArgumentParser:
-    p = sub.add_parser(
-        "sweep",
-        help="teaching demo: sweep H at fixed K and F, overshoot / T / D / L per H",
-        description="Sweep the PSMC time constant H (log-spaced) with virtual participants.",
-    )
-    p.add_argument("--device", choices=tuple(PAIRS), default="B")
-    p.add_argument("--H-min", dest="H_min", type=float, default=0.005, help="s (default 0.005)")
-    p.add_argument("--H-max", dest="H_max", type=float, default=1.0, help="s (default 1)")
-    p.add_argument("--points", type=int, default=9, help="number of H values (default 9)")
-    p.add_argument("--participants", type=int, default=6)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", required=True, metavar="DIR")
-    p.add_argument("--workers", type=int, default=None)
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS")
-    p.add_argument(
-        "--grip",
-        type=float,
-        default=1.0,
-        help="scale of the participants' grip stiffness and damping (default 1; "
-        "e.g. 0.2: a loose grip the device can move)",
-    )
-    p.add_argument(
-        "--map",
-        action="store_true",
-        help="also map H against arm stiffness (positioning): map.csv/.json/.png",
-    )
-    p.add_argument(
-        "--map-arms",
-        dest="map_arms",
-        type=int,
-        default=5,
-        help="arm stiffness levels of the map, relaxed to stiff (default 5)",
-    )
-    p.add_argument("--quiet", action="store_true")
-    add_arm_args(p)
-    return p
 
 
 def H_values(H_min: float, H_max: float, points: int) -> list[float]:
@@ -106,21 +69,19 @@ def _plan(experiment: str, names: list[str], seed: int, index: int, stream: int)
 
 
 def _jobs(experiments, Hs, participants, seed, arm_choice) -> list[tuple]:
-    from .experiment import TRIAL_TIMEOUT
-
     jobs = []
     for name, stream in experiments:
         settings = _settings(name, Hs)
         for i in range(participants):
             plan = _plan(name, list(settings), seed, i, stream)
-            jobs.append((name, i, seed, False, TRIAL_TIMEOUT, False, settings, plan, arm_choice))
+            jobs.append(
+                (name, i, seed, False, EXPERIMENT_TIMEOUT_S, False, settings, plan, arm_choice)
+            )
     return jobs
 
 
 def _summarize(sel: list[dict], pos: str, trk: str | None) -> dict:
     """Means and sds of overshoot (mm), T, D (positioning) and L (tracking) of trial rows."""
-    from .stats import mean_sd
-
     p = [r for r in sel if r["experiment"] == pos]
     t = [r for r in sel if r["experiment"] == trk]
     row: dict = {}
@@ -168,8 +129,6 @@ def run_sweep(
     `arm_choice`: the participants' arm (feedforward, arm, grip, cocontraction), as for
     `scenes.participant.VirtualParticipant` (default: each one's own, the default model).
     """
-    from .experiment import map_jobs, run_participant
-
     choice = _check(participants, arm_choice)
     Hs = Hs or H_values(0.005, 1.0, 9)
     pos, trk = PAIRS[device]
@@ -208,8 +167,6 @@ def run_map(
     """The map: one row per (arm level, H) of positioning trials, with k_a, b_a and the
     damping ratio at the default mass, and overshoot_mm, T_s, D_m (means, sds)."""
     from scenes.arm import DEFAULT_MASS, cocontracted
-
-    from .experiment import map_jobs, run_participant
 
     choice = _check(participants, arm_choice)
     choice.pop("arm", None)
@@ -284,8 +241,6 @@ def _write(folder, stem: str, rows: list[dict], meta: dict, plot, title: str) ->
 
 
 def write_sweep(folder: str | Path, rows: list[dict], meta: dict) -> list[Path]:
-    from .figures import sweep_plot
-
     title = (
         f"Device {meta['device']}: H at fixed K, F ({meta['participants']} virtual "
         f"participants, {_arm_label(meta)})"
@@ -294,8 +249,6 @@ def write_sweep(folder: str | Path, rows: list[dict], meta: dict) -> list[Path]:
 
 
 def write_map(folder: str | Path, rows: list[dict], meta: dict) -> list[Path]:
-    from .figures import map_plot
-
     title = (
         f"Device {meta['device']}: who H ~ 0.1 s suits ({meta['participants']} virtual "
         f"participants per cell, {_arm_label(meta)})"
@@ -325,47 +278,3 @@ def format_map(rows: list[dict]) -> str:
         "fastest H per arm: " + ", ".join(f"{k:.0f} N/m: {h:.3g} s" for k, h in best.items())
     )
     return "\n".join(lines)
-
-
-def run(args) -> int:
-    from .experiment import arm_choice_of, progress_bar
-
-    Hs = H_values(args.H_min, args.H_max, args.points)
-    choice = arm_choice_of(args, grip=args.grip)
-    kw = {"workers": args.workers, "scheduler": args.scheduler, "arm_choice": choice}
-    meta = {
-        "device": args.device,
-        "participants": args.participants,
-        "seed": args.seed,
-        "grip": args.grip,
-        "arm": choice["arm"],
-        "feedforward": choice["feedforward"],
-    }
-    levels = map_levels(args.map_arms) if args.map else None
-    rows = run_sweep(
-        args.device,
-        Hs,
-        args.participants,
-        args.seed,
-        progress=None if args.quiet else progress_bar("sweep"),
-        **kw,
-    )
-    paths = write_sweep(args.out, rows, meta)
-    if not args.quiet:
-        print(format_table(rows))
-    if levels is not None:
-        cells = run_map(
-            args.device,
-            Hs,
-            levels,
-            args.participants,
-            args.seed,
-            progress=None if args.quiet else progress_bar("map"),
-            **kw,
-        )
-        paths += write_map(args.out, cells, meta)
-        if not args.quiet:
-            print(format_map(cells))
-    if not args.quiet:
-        print("wrote " + ", ".join(str(p) for p in paths))
-    return 0

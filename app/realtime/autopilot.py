@@ -24,7 +24,7 @@ import math
 from scenes.participant import VirtualParticipant
 
 START_DELAY = 1.0  # sim time from the end of a trial (or switching on) to the next start, s
-TRIAL_TIMEOUT = 30.0  # a trial still running this long after its start beep is aborted, s
+AUTOPILOT_TIMEOUT_S = 30.0  # a trial still running this long after its start beep is aborted, s
 
 
 class Autopilot:
@@ -40,7 +40,7 @@ class Autopilot:
         index: int = 0,
         hand_params=None,
         delay: float = START_DELAY,
-        timeout: float = TRIAL_TIMEOUT,
+        timeout: float = AUTOPILOT_TIMEOUT_S,
     ) -> None:
         if not (delay >= 0.0 and math.isfinite(delay)):
             raise ValueError(f"delay must be a finite number >= 0 s, got {delay!r}")

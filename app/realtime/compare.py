@@ -9,7 +9,7 @@ so the same body, plan and noise in every trial) grip the tool for `SETTLE`
 s, then start the trial at `TARGET` with a short countdown of its own
 (`world.start_trial(countdown=COUNTDOWN)`; the geometry's 3 s stay the
 protocol's). A trial ends as the task says (within tolerance for the dwell);
-one still running `TRIAL_TIMEOUT` s after its start beep is aborted and its
+one still running `COMPARE_TIMEOUT_S` s after its start beep is aborted and its
 row says "not reached". Each row holds T and D (the task's) and the overshoot,
 the largest distance the tool went past the target along home -> target (as
 `app.lab.experiment.overshoot`), and the path for the overlay. The task's results
@@ -44,7 +44,7 @@ SETTINGS = ("C0", "C1", "C2", "C3")  # no guidance, too slow, appropriately slow
 TARGET = 0  # the target straight up from home (+y)
 COUNTDOWN = 0.5  # each trial's countdown, s (the task's own is 3 s)
 SETTLE = 0.3  # sim time gripping the tool at rest at home before each countdown, s
-TRIAL_TIMEOUT = 5.0  # a trial still running this long after its start beep is aborted, s
+COMPARE_TIMEOUT_S = 5.0  # a trial still running this long after its start beep is aborted, s
 PATH_RATE = 200.0  # points per second of sim time kept of each path, Hz
 LABEL = " (Compare H)"  # appended to the setting's name in a comparison trial's result
 
@@ -74,7 +74,7 @@ def next_action(
     phase: str,
     results: int,
     settle: float = SETTLE,
-    limit: float = COUNTDOWN + TRIAL_TIMEOUT,
+    limit: float = COUNTDOWN + COMPARE_TIMEOUT_S,
 ) -> tuple[Plan, str | None]:
     """The next step of a comparison at sim time `t`, given the task's `phase` and
     result count. Returns (plan, action), action one of "setup", "start",

@@ -1,4 +1,4 @@
-"""`haptic-guide review PATH.rrd`: open a recorded session with the teaching layout.
+"""Open a recorded session with the teaching layout (`haptic-guide review`, `app.cli.review`).
 
 A native rerun viewer when a display exists (DISPLAY / WAYLAND_DISPLAY), else
 rerun's web viewer (from the installed wheel) on 127.0.0.1, with its address
@@ -8,8 +8,6 @@ temporary `.rbl` for the recording's application id and loaded next to it.
 
 from __future__ import annotations
 
-import argparse
-import sys
 import tempfile
 import urllib.parse
 from pathlib import Path
@@ -99,53 +97,3 @@ def start_review(
     viewer = start_web_viewer(web_port=web_port, grpc_port=grpc_port, extra=files, quiet=quiet)
     grpc = urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc_port}/proxy", safe="")
     return viewer, f"{viewer.url}/?url={grpc}", tmp
-
-
-def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """Add the `review` subcommand to the CLI's subparsers."""
-    p = subparsers.add_parser(
-        "review",
-        help="open a recorded session (.rrd) in rerun's viewer with the teaching layout",
-        description="Open a recorded session (.rrd) in rerun's viewer with the teaching layout.",
-    )
-    p.add_argument("path", metavar="PATH.rrd", help="a recording written by serve --record")
-    mode = p.add_mutually_exclusive_group()
-    mode.add_argument(
-        "--web",
-        dest="web",
-        action="store_true",
-        default=None,
-        help="use the web viewer even when a display exists",
-    )
-    mode.add_argument(
-        "--native", dest="web", action="store_false", help="use the native viewer (needs a display)"
-    )
-    p.add_argument(
-        "--web-port",
-        type=int,
-        default=0,
-        help="port of the web viewer on 127.0.0.1 (default: a free one)",
-    )
-    p.set_defaults(func=run)
-    return p
-
-
-def run(args: argparse.Namespace) -> int:
-    """Open the recording and wait until the viewer closes (or Ctrl-C). Exit code."""
-    try:
-        viewer, url, tmp = start_review(
-            args.path, web=getattr(args, "web", None), web_port=getattr(args, "web_port", 0)
-        )
-    except ReviewError as exc:
-        print(f"haptic-guide review: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    with tmp:
-        if url is not None:
-            print(f"rerun web viewer: {url}  (Ctrl-C to stop)", flush=True)
-        try:
-            code = viewer.wait()
-        except KeyboardInterrupt:
-            code = 0
-        finally:
-            viewer.stop()
-    return 0 if code in (0, -2, -15, 130) else code

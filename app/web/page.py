@@ -73,7 +73,7 @@ log = logging.getLogger(__name__)
 
 # What the controls accept: (unit, low, high, step). Values outside get a
 # visible message and change nothing. Typed values are parsed by app/web/numbers.py.
-RANGES: dict[str, tuple[str, float, float, float]] = {
+LAW_FIELDS: dict[str, tuple[str, float, float, float]] = {
     "K": ("N/m", 1e-3, 1e6, 1.0),
     "B": ("N s/m", 0.0, 1e5, 0.1),
     "H": ("s", 0.0, 10.0, 0.001),
@@ -102,7 +102,7 @@ ARM_FIELDS: dict[str, tuple[str, str, float, float, float]] = {
 COMPARE_HINT = "One click: the same person, the same target, four settings (about 10 s)."
 CUSTOM_ARM = "custom"  # shown in the preset selector when the arm is no preset
 E_GAINS = {"off": 1.0, "x10": 10.0, "x100": 100.0}  # magnified view of e (device B)
-CONTROLLERS = {
+CONTROLLER_MENU = {
     "PSMC (eq. 11)": "psmc",
     "saturated PD (eq. 15)": "pd",
     "torque-limited PSMC (eq. 16)": "tl_psmc",
@@ -110,7 +110,7 @@ CONTROLLERS = {
 }
 PRESETS = ("C0", "C1", "C2", "C3", "C4", "C5", "PD")
 DEVICES = {"B: lightweight stylus": "B", "A: five-bar linkage": "A"}
-TASKS = {"positioning": "positioning", "tracking": "tracking", "free play": "free"}
+TASK_MENU = {"positioning": "positioning", "tracking": "tracking", "free play": "free"}
 FLOOR_GRAB_RADIUS = 0.03  # a press on empty space this close to the tool grabs it, m
 PLOT_PERIOD = 0.1  # wall time between plot updates, s
 IDLE_PLOT_PERIOD = 1.0  # the same while nothing moves, s
@@ -386,7 +386,7 @@ class Page:
 
     def _new_world(self, v: WorldView, first: bool) -> None:
         """A new world: its geometry, and its task and device in the panel."""
-        self.gui_task.value = {k: n for n, k in TASKS.items()}[v.task]
+        self.gui_task.value = {k: n for n, k in TASK_MENU.items()}[v.task]
         self.gui_device.value = {k: n for n, k in DEVICES.items()}[v.device]
         self.workspace.draw_geometry(v, first)
 
@@ -411,7 +411,7 @@ class Page:
                 hint="a virtual participant moves the handle and runs trial after trial; "
                 "a drag takes over",
             )
-            self.gui_task = gui.add_dropdown("Task", tuple(TASKS), initial_value="positioning")
+            self.gui_task = gui.add_dropdown("Task", tuple(TASK_MENU), initial_value="positioning")
             self.gui_device = gui.add_dropdown("Device", tuple(DEVICES))
             self.gui_record = gui.add_checkbox(
                 "Record (.rrd)",
@@ -442,15 +442,15 @@ class Page:
 
         with gui.add_folder("Guidance"):
             self.gui_presets = gui.add_button_group("Preset", PRESETS)
-            self.gui_controller = gui.add_dropdown("Controller", tuple(CONTROLLERS))
+            self.gui_controller = gui.add_dropdown("Controller", tuple(CONTROLLER_MENU))
             self.gui_params: dict[str, NumberField] = {}
-            for name, (unit, lo, hi, _step) in RANGES.items():
+            for name, (unit, lo, hi, _step) in LAW_FIELDS.items():
                 self.gui_params[name] = self.number_field(
                     name, name, unit, lo, hi, lambda x, n=name: self._set_param(n, x)
                 )
             self.gui_log: dict[str, viser.GuiSliderHandle] = {}
             for name, (lo, hi, step) in LOG_SLIDERS.items():
-                unit = RANGES[name][0]
+                unit = LAW_FIELDS[name][0]
                 self.gui_log[name] = h = gui.add_slider(
                     f"log10 {name}", lo, hi, step, lo, hint=f"{name} on a log scale ({unit})"
                 )
@@ -545,11 +545,11 @@ class Page:
         if event.client is None:
             return
         device = DEVICES.get(self.gui_device.value)
-        task = TASKS.get(self.gui_task.value)
+        task = TASK_MENU.get(self.gui_task.value)
         if device is None:
             return self._unexpected("device", self.gui_device.value, DEVICES)
         if task is None:
-            return self._unexpected("task", self.gui_task.value, TASKS)
+            return self._unexpected("task", self.gui_task.value, TASK_MENU)
         if device == "A" and not five_bar_available():
             self.show_error("the five-bar device (A) is not available in this build")
             return
@@ -602,9 +602,9 @@ class Page:
     def _on_controller(self, event) -> None:
         if event.client is None:
             return
-        c = CONTROLLERS.get(self.gui_controller.value)
+        c = CONTROLLER_MENU.get(self.gui_controller.value)
         if c is None:
-            return self._unexpected("controller", self.gui_controller.value, CONTROLLERS)
+            return self._unexpected("controller", self.gui_controller.value, CONTROLLER_MENU)
         self._do(lambda w: w.set_setting(w.setting.with_(controller=c)), "controller: ")
         self._clear_message()
 
@@ -618,7 +618,7 @@ class Page:
         self._set_param(name, float(f"{10.0**x:.3g}"))
 
     def _set_param(self, name: str, value: float) -> None:
-        unit, lo, hi, _ = RANGES[name]
+        unit, lo, hi, _ = LAW_FIELDS[name]
         if not (_finite(value) and lo <= value <= hi):
             self.show_error(f"{name} must be in [{lo:g}, {hi:g}] {unit}, got {value!r}")
             return
@@ -735,7 +735,7 @@ class Page:
                 x = float(getattr(s, name))
                 lo, hi, _ = LOG_SLIDERS[name]
                 h.value = min(max(math.log10(x), lo), hi) if x > 0 else lo
-            label = {c: k for k, c in CONTROLLERS.items()}[s.controller]
+            label = {c: k for k, c in CONTROLLER_MENU.items()}[s.controller]
             self.gui_controller.value = label
             FK = s.F / s.K if s.K > 0 else math.inf
             self.gui_setting.content = (

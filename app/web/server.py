@@ -29,12 +29,10 @@ a fresh one). A taken `--port` is an error (exit 2) unless `--port 0` / `auto`.
 
 from __future__ import annotations
 
-import argparse
 import asyncio
 import itertools
 import logging
 import os
-import signal
 import sys
 import threading
 import time
@@ -44,12 +42,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from app.cli.paths import recordings_dir, rrd_output
 from app.web.capacity import (
-    DEFAULT_IDLE_FREE_S,
-    DEFAULT_IDLE_PAUSE_S,
-    DEFAULT_MAX_PER_ADDRESS,
-    DEFAULT_MAX_SESSIONS,
     Limits,
     minutes,
 )
@@ -75,7 +68,6 @@ SCENES = {
 DEFAULT_SCENE = "positioning"
 DEFAULT_RECORDINGS = "recordings"  # the Record toggle's folder, under the current directory
 HOUSEKEEPING_PERIOD = 1.0  # wall time between idle checks, s
-MB = 1_000_000  # bytes per MB of the recording flags
 
 
 class TabApp:
@@ -495,204 +487,3 @@ def quiet_bad_messages() -> None:
         logger = logging.getLogger(name)
         if _ONE_LINE not in logger.filters:
             logger.addFilter(_ONE_LINE)
-
-
-# ----------------------------------------------------------------- the CLI
-
-
-def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Add `serve` to an argparse subparsers object; returns the parser."""
-    p = subparsers.add_parser(
-        "serve",
-        help="open the interactive guidance demonstrator in the browser",
-        description="Serve the web demonstrator: drag the guided tool, feel PSMC.",
-    )
-    p.add_argument(
-        "--host",
-        default="127.0.0.1",
-        help="bind address (default 127.0.0.1). Anything but loopback (e.g. 0.0.0.0 for a "
-        "classroom) also needs the join token, printed in the URL",
-    )
-    p.add_argument(
-        "--port",
-        type=_port,
-        default=8080,
-        help="port 1-65535 (default 8080; taken: an error); 0: a free port picked by the "
-        "system; auto: the first free port from 8080 up",
-    )
-    p.add_argument(
-        "--token",
-        default=None,
-        help="join token (default: none on loopback, a random one otherwise); "
-        "given, it is needed on loopback too",
-    )
-    p.add_argument("--max-sessions", type=_count, default=DEFAULT_MAX_SESSIONS, metavar="N",
-                   help=f"sessions at once (default {DEFAULT_MAX_SESSIONS}, from "
-                   "benchmarks/serve_sessions.py; see README)")  # fmt: skip
-    p.add_argument("--max-sessions-per-address", type=_count, default=DEFAULT_MAX_PER_ADDRESS,
-                   metavar="N", help="sessions from one client address "
-                   f"(default {DEFAULT_MAX_PER_ADDRESS})")  # fmt: skip
-    p.add_argument("--idle-pause", type=_seconds, default=DEFAULT_IDLE_PAUSE_S, metavar="S",
-                   help="pause a session after S s without input "
-                   f"(default {DEFAULT_IDLE_PAUSE_S:g}; 0: never)")  # fmt: skip
-    p.add_argument("--idle-timeout", type=_seconds, default=DEFAULT_IDLE_FREE_S, metavar="S",
-                   help="free a session after S s without input "
-                   f"(default {DEFAULT_IDLE_FREE_S:g}; 0: never)")  # fmt: skip
-    p.add_argument("--max-recording-mb", type=_megabytes, default=DEFAULT_MAX_BYTES / MB,
-                   metavar="MB", help="size cap of one Record-toggle recording "
-                   f"(default {DEFAULT_MAX_BYTES / MB:g} MB)")  # fmt: skip
-    p.add_argument("--recordings-budget-mb", type=_megabytes, default=DEFAULT_BUDGET_BYTES / MB,
-                   metavar="MB", help="all .rrd files in the recordings folder together "
-                   f"(default {DEFAULT_BUDGET_BYTES / MB:g} MB)")  # fmt: skip
-    p.add_argument(
-        "--scene",
-        default=DEFAULT_SCENE,
-        choices=tuple(SCENES),
-        help="starting task: positioning (Exp. III), tracking (Exp. IV), free; "
-        "or an experiment I-IV (default positioning)",
-    )
-    p.add_argument("--setting", default="C2", help="starting setting C0-C5 or PD (default C2)")
-    p.add_argument(
-        "--record", type=rrd_output, default=None, metavar="PATH.rrd", help="record to one .rrd"
-    )
-    p.add_argument(
-        "--recordings",
-        type=recordings_dir,
-        default=None,  # DEFAULT_RECORDINGS, checked on first use (serving needs no writable cwd)
-        metavar="DIR",
-        help="folder for the page's Record toggle, one timestamped .rrd per recording "
-        f"(default {DEFAULT_RECORDINGS}/ in the current folder, created on first use)",
-    )
-    p.add_argument(
-        "--rerun",
-        default="web",
-        choices=("web", "spawn", "off"),
-        help="live rerun plots: web viewer on 127.0.0.1 linked from the page (default), "
-        "native viewer (spawn), or off",
-    )
-    p.set_defaults(func=run)
-    return p
-
-
-def _port(text: str) -> int | str:
-    """argparse type: a TCP port number 1-65535, 0 (the system picks) or "auto"."""
-    if text.strip().lower() == "auto":
-        return "auto"
-    try:
-        port = int(text)
-    except ValueError:
-        port = -1
-    if not 0 <= port <= 65535:
-        raise argparse.ArgumentTypeError(f"must be a whole number 0-65535 or auto, got {text!r}")
-    return port
-
-
-def _count(text: str) -> int:
-    """argparse type: a whole number >= 1."""
-    try:
-        n = int(text)
-    except ValueError:
-        n = 0
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
-    return n
-
-
-def _seconds(text: str) -> float:
-    """argparse type: seconds >= 0 (0: off), as typed (6e2, 1/2 too)."""
-    from app.web.numbers import parse_number
-
-    try:
-        return parse_number(text, "the time", "s", 0.0, 1e7)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-
-
-def _megabytes(text: str) -> float:
-    """argparse type: a size in MB > 0."""
-    from app.web.numbers import parse_number
-
-    try:
-        mb = parse_number(text, "the size", "MB", 0.0, 1e9)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-    if mb * MB < 1:
-        raise argparse.ArgumentTypeError(f"the size must be > 0 MB, got {text!r}")
-    return mb
-
-
-def attach_telemetry(server: DemoServer, args: argparse.Namespace) -> Callable[[], None] | None:
-    """--record / --rerun: one rerun Telemetry per tab (`app.telemetry.feed.attach_to_server`).
-
-    Adds to `server.session_hooks` / `server.close_hooks`; returns a function
-    that flushes and closes every recording, or None when neither flag is given.
-    """
-    if not getattr(args, "record", None) and getattr(args, "rerun", "off") in (None, "off"):
-        return None
-    from app.telemetry.feed import attach_to_server  # rerun is imported only when asked for
-
-    return attach_to_server(server, args)
-
-
-def run(args: argparse.Namespace) -> int:
-    """Serve until Ctrl-C or SIGTERM. Returns the exit status."""
-    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    port = getattr(args, "port", 8080)
-    try:
-        limits = Limits(
-            max_sessions=getattr(args, "max_sessions", DEFAULT_MAX_SESSIONS),
-            max_per_address=getattr(args, "max_sessions_per_address", DEFAULT_MAX_PER_ADDRESS),
-            idle_pause_s=getattr(args, "idle_pause", DEFAULT_IDLE_PAUSE_S),
-            idle_free_s=getattr(args, "idle_timeout", DEFAULT_IDLE_FREE_S),
-        )
-        server = DemoServer(
-            args.host,
-            8080 if port == "auto" else port,
-            args.scene,
-            args.setting,
-            verbose=False,
-            recordings=getattr(args, "recordings", None) or DEFAULT_RECORDINGS,
-            token=getattr(args, "token", None) or None,
-            next_free_port=port == "auto",
-            limits=limits,
-            max_recording_bytes=round(
-                getattr(args, "max_recording_mb", DEFAULT_MAX_BYTES / MB) * MB
-            ),
-            recordings_budget_bytes=round(
-                getattr(args, "recordings_budget_mb", DEFAULT_BUDGET_BYTES / MB) * MB
-            ),
-        )
-    except (ValueError, OSError) as exc:
-        print(f"haptic-guide serve: error: {exc}", file=sys.stderr, flush=True)
-        return 2
-    close_telemetry = attach_telemetry(server, args)
-    done = threading.Event()
-    previous = signal.signal(signal.SIGTERM, lambda *_: done.set())
-    print(f"haptic-guide: open {server.url} in a browser (Ctrl-C to stop)", flush=True)
-    if server.url != server.local_url:
-        print(f"haptic-guide: on this machine: {server.local_url}", flush=True)
-    try:
-        while not done.wait(0.5):
-            pass
-    except KeyboardInterrupt:
-        pass
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-        server.stop()
-        if close_telemetry is not None:
-            close_telemetry()
-        print("haptic-guide: stopped", flush=True)
-    return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    """`python -m app.web.server` without the umbrella CLI."""
-    parser = argparse.ArgumentParser(prog="haptic-guide")
-    sub = parser.add_subparsers(dest="command", required=True)
-    add_parser(sub)
-    args = parser.parse_args(["serve", *(sys.argv[1:] if argv is None else argv)])
-    return args.func(args)
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

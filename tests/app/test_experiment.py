@@ -133,9 +133,9 @@ def test_arm_flags_reach_every_participant_and_run_json(tmp_path):
 
 
 def test_all_runs_one_pool_and_writes_a_folder_per_experiment(tmp_path, monkeypatch):
-    import app.lab.experiment
+    import app.cli.experiment
 
-    monkeypatch.setattr(app.lab.experiment, "NAMES", ("III", "IV"))  # keep it small
+    monkeypatch.setattr(app.cli.experiment, "NAMES", ("III", "IV"))  # keep it small
     code = main(
         [
             "experiment",

@@ -8,6 +8,7 @@ import json
 
 import pytest
 
+from app.cli import sweep as sweep_cli
 from app.lab import sweep
 
 
@@ -24,7 +25,7 @@ def test_tiny_sweep_writes_its_outputs(tmp_path, capsys):
     import matplotlib.image as mpimg
 
     parser = argparse.ArgumentParser()
-    sweep.add_parser(parser.add_subparsers(dest="command"))
+    sweep_cli.add_parser(parser.add_subparsers(dest="command"))
     args = parser.parse_args(
         [
             "sweep",
@@ -42,7 +43,7 @@ def test_tiny_sweep_writes_its_outputs(tmp_path, capsys):
             "1",
         ]
     )
-    assert sweep.run(args) == 0
+    assert sweep_cli.run(args) == 0
     assert "overshoot (mm)" in capsys.readouterr().out
     data = json.loads((tmp_path / "sweep.json").read_text())
     assert [round(r["H_s"], 6) for r in data["rows"]] == [0.01, 0.5]
@@ -55,7 +56,7 @@ def test_tiny_sweep_writes_its_outputs(tmp_path, capsys):
 
 def _args(*argv):
     parser = argparse.ArgumentParser()
-    sweep.add_parser(parser.add_subparsers(dest="command"))
+    sweep_cli.add_parser(parser.add_subparsers(dest="command"))
     return parser.parse_args(["sweep", *argv])
 
 
@@ -66,7 +67,7 @@ def test_tiny_map_writes_H_against_arm_stiffness(tmp_path, capsys):
         "--out", str(tmp_path), "--participants", "1", "--points", "2", "--H-min", "0.01",
         "--H-max", "0.5", "--workers", "1", "--map", "--map-arms", "2", "--feedforward", "off",
     )  # fmt: skip
-    assert sweep.run(args) == 0
+    assert sweep_cli.run(args) == 0
     out = capsys.readouterr().out
     assert "fastest H per arm" in out
     data = json.loads((tmp_path / "map.json").read_text())

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 import rerun as rr
 
+from app.cli import review as review_cli
 from app.telemetry import review
 from app.telemetry.recorder import Telemetry
 from tests.app.test_telemetry import SETTINGS, synthetic
@@ -18,7 +19,7 @@ from tests.app.test_telemetry_live import assert_loopback_only, wait_for
 
 def parse(*argv: str) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="haptic-guide")
-    review.add_parser(parser.add_subparsers(dest="command"))
+    review_cli.add_parser(parser.add_subparsers(dest="command"))
     return parser.parse_args(["review", *argv])
 
 
@@ -49,7 +50,7 @@ def bad_inputs(tmp_path: Path) -> dict[str, Path]:
 @pytest.mark.parametrize("kind", ["missing", "directory", "text", "empty", "binary"])
 def test_bad_input_exits_2_with_one_clear_line(tmp_path: Path, kind: str, capsys) -> None:
     path = bad_inputs(tmp_path)[kind]
-    code = review.run(parse(str(path)))
+    code = review_cli.run(parse(str(path)))
     out, err = capsys.readouterr()
     assert code == review.EXIT_BAD_INPUT == 2
     assert out == ""
@@ -109,4 +110,4 @@ def test_parser_defaults() -> None:
     assert args.path == "x.rrd" and args.web is None and args.web_port == 0
     assert parse("x.rrd", "--web").web is True
     assert parse("x.rrd", "--native").web is False
-    assert args.func is review.run
+    assert args.func is review_cli.run

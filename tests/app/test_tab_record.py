@@ -10,9 +10,10 @@ from pathlib import Path
 import pytest
 
 from app.cli.paths import recordings_dir
+from app.cli.serve import add_parser
 from app.realtime.session import Session
 from app.realtime.world_view import build_world
-from app.web.server import DEFAULT_RECORDINGS, add_parser
+from app.web.server import DEFAULT_RECORDINGS
 from app.web.tab_record import TabRecorder
 from tests.app.test_telemetry import read_back, series
 

@@ -19,11 +19,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from app.cli.serve import add_parser
 from app.realtime.world_view import build_world, view_of
 from app.telemetry.viewer import free_port
 from app.web.page import beep_wav
 from app.web.results import ResultsTable
-from app.web.server import SCENES, DemoServer, add_parser
+from app.web.server import SCENES, DemoServer
 from app.web.workspace import workspace_frame
 from scenes.presets import experiment_for
 
@@ -55,7 +56,7 @@ def test_bad_scene_or_setting_is_a_clear_error():
 def test_serve_prints_the_url_serves_the_page_and_stops_on_sigterm():
     port = free_port()
     proc = subprocess.Popen(
-        [sys.executable, "-m", "app.web.server", "--port", str(port)],
+        [sys.executable, "-m", "app.cli.serve", "--port", str(port)],
         cwd=ROOT,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
@@ -118,8 +119,8 @@ def test_beep_is_a_short_wav():
 
 def test_serve_with_record_writes_an_rrd_per_tab(tmp_path):
     """--record: the telemetry hook gets each tab's session (no browser: a fake tab)."""
+    from app.cli.serve import attach_telemetry
     from app.realtime.session import Session
-    from app.web.server import attach_telemetry
 
     server = DemoServer(port=free_port(), verbose=False)
     try:

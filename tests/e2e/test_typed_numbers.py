@@ -12,7 +12,7 @@ import time
 import pytest
 
 from app.web.numbers import format_number
-from app.web.page import ARM_FIELDS, RANGES
+from app.web.page import ARM_FIELDS, LAW_FIELDS
 
 from .conftest import number_box, open_tab, view, wait_for
 
@@ -40,7 +40,7 @@ def _fields(tab):
     """(field, label in messages, unit, lo, hi, read the value in use)"""
     page = tab.page
     out = []
-    for name, (unit, lo, hi, _) in RANGES.items():
+    for name, (unit, lo, hi, _) in LAW_FIELDS.items():
         out.append((page.gui_params[name], name, unit, lo, hi,
                     lambda n=name: getattr(view(tab).setting, n)))  # fmt: skip
     for name, (label, unit, lo, hi, _) in ARM_FIELDS.items():

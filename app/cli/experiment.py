@@ -1,0 +1,113 @@
+"""`haptic-guide experiment I|II|III|IV|all`: parse, run `app.lab.experiment`, write outputs.
+
+haptic-guide experiment I|II|III|IV|all [--participants N] [--seed S] --out DIR
+    [--workers N | --scheduler ADDRESS] [--record N] [--no-practice] [--timeout S]
+    [--arm drawn|relaxed|normal|stiff|rigid] [--feedforward on|off] [--quiet]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from app.lab.experiment import EXPERIMENT_TIMEOUT_S, NAMES, device_unavailable, run_experiments
+from app.lab.outputs import report, write_outputs
+from app.lab.progress import progress_bar
+from scenes.arm import ARM_PRESETS, DEFAULT_FEEDFORWARD
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "experiment",
+        help="replicate the paper's Experiments I-IV with virtual participants",
+        description="Run an experiment of the paper with virtual participants; write "
+        "summary.json, trials.csv, PNG plots and .rrd recordings to --out.",
+    )
+    p.add_argument("experiment", choices=(*NAMES, "all"))
+    p.add_argument(
+        "--participants", type=int, default=None, help="cohort size (default: the paper's)"
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on a Dask cluster")
+    p.add_argument(
+        "--record",
+        type=int,
+        default=1,
+        metavar="N",
+        help="write the trials of the first N participants as .rrd (default 1; 0: none)",
+    )
+    p.add_argument("--no-practice", action="store_true", help="skip the practice trials")
+    p.add_argument("--timeout", type=float, default=EXPERIMENT_TIMEOUT_S, help="trial timeout, s")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no tables")
+    add_arm_args(p)
+    return p
+
+
+def add_arm_args(p: argparse.ArgumentParser) -> None:
+    """--arm and --feedforward: which arm the virtual participants have (scenes/arm.py)."""
+    p.add_argument(
+        "--arm",
+        choices=("drawn", *ARM_PRESETS),
+        default="drawn",
+        help="the participants' arm: drawn per participant from the cited ranges (default), "
+        "or one preset for all (rigid: the kinematic hand, the limiting case)",
+    )
+    p.add_argument(
+        "--feedforward",
+        choices=("on", "off"),
+        default="on" if DEFAULT_FEEDFORWARD else "off",
+        help="the arm's internal model that cancels its own dynamics "
+        f"(default {'on' if DEFAULT_FEEDFORWARD else 'off'})",
+    )
+
+
+def arm_choice_of(args, **extra) -> dict:
+    """The `VirtualParticipant` arm keywords of parsed `add_arm_args` flags."""
+    arm = None if args.arm == "drawn" else args.arm
+    return {"arm": arm, "feedforward": args.feedforward == "on", **extra}
+
+
+def run(args) -> int:
+    names = NAMES if args.experiment == "all" else (args.experiment,)
+    if args.participants is not None and args.participants < 2:
+        raise ValueError(f"--participants must be >= 2 (paired tests), got {args.participants}")
+    if args.record < 0:
+        raise ValueError(f"--record must be >= 0, got {args.record}")
+    if not (args.timeout > 0 and math.isfinite(args.timeout)):
+        raise ValueError(f"--timeout must be > 0 s, got {args.timeout}")
+    out = Path(args.out)
+    status = 0
+    ready = []
+    for name in names:
+        blocked = device_unavailable(name)
+        if blocked:
+            print(f"experiment {name}: blocked: {blocked}", file=sys.stderr)
+            status = status if args.experiment == "all" else 1
+        else:
+            ready.append(name)
+    if not ready:
+        return status
+    # One pool for all of them: the long device-A jobs first, the short ones fill the tail.
+    results = run_experiments(
+        ready,
+        participants=args.participants,
+        seed=args.seed,
+        practice=not args.no_practice,
+        timeout=args.timeout,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        record=args.record,
+        progress=None if args.quiet else progress_bar("experiment " + ", ".join(ready)),
+        arm_choice=arm_choice_of(args),
+    )
+    for name, result in results.items():
+        folder = out / name if args.experiment == "all" else out
+        paths = write_outputs(folder, result)
+        if not args.quiet:
+            print(report(result))
+            print("wrote " + ", ".join(str(p) for p in paths))
+    return status

@@ -1,0 +1,89 @@
+"""The outputs of one experiment in --out DIR (for `all`, one folder per experiment).
+
+summary.json (Contract 4), trials.csv (one row per trial, practice included),
+run.json (participants' parameters, timeouts, simulated and wall time), one
+PNG per measure (bars in `scenes.presets.FIGURE_ORDER`), and
+trials_<participant>.rrd (Contract 3) of the recorded participants' measured
+trials; `report` is the text the command prints.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+from pathlib import Path
+
+from app.lab.experiment import CSV_FIELDS
+from app.lab.figures import bar_plot
+from app.lab.stats import MEASURES, format_tables
+
+
+def write_outputs(folder: str | Path, result: dict) -> list[Path]:
+    """summary.json, run.json, trials.csv, PNG plots, then the .rrd recordings."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    s = result["summary"]
+    paths = [folder / "summary.json", folder / "run.json", folder / "trials.csv"]
+    paths[0].write_text(json.dumps(s, indent=2) + "\n")
+    paths[1].write_text(json.dumps(result["run"], indent=2) + "\n")
+    with paths[2].open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=CSV_FIELDS, lineterminator="\n")
+        w.writeheader()
+        for r in result["rows"]:
+            w.writerow({k: "" if r[k] is None else r[k] for k in CSV_FIELDS})
+    for m in MEASURES[result["task"]]:
+        paths.append(bar_plot(s, m, folder / f"{m}.png"))
+    paths += write_recordings(folder, result)
+    return paths
+
+
+def write_recordings(folder: Path, result: dict) -> list[Path]:
+    """One .rrd (Contract 3, via app.telemetry.recorder) per recorded participant: its measured
+    trials on one sim_time line, each with its setting and trial marks."""
+    todo = [p for p in result["participants"] if p["recorded"]]
+    if not todo:
+        return []
+    try:
+        from app.telemetry.recorder import Telemetry
+    except ImportError as exc:  # telemetry not there: everything else is written
+        print(f"no .rrd written: app.telemetry.recorder is not available ({exc})", file=sys.stderr)
+        return []
+    from scenes.presets import get_experiment
+
+    exp = get_experiment(result["run"]["experiment"])
+    paths = []
+    for p in todo:
+        path = folder / f"trials_p{p['participant']:02d}.rrd"
+        first = exp.settings[p["recorded"][0][0]]
+        with Telemetry(
+            record=path, settings=_settings(exp, first), has_tau=exp.device == "A"
+        ) as tel:
+            for k, (setting, t_start, t_end, metrics, array) in enumerate(p["recorded"]):
+                if k:
+                    tel.log_settings(_settings(exp, exp.settings[setting]), t=float(array[0, 0]))
+                tel.trial_start(t_start, trial=k + 1, setting=setting)
+                tel.extend_array(array)
+                tel.trial_end(t_end, metrics=metrics, trial=k + 1)
+        paths.append(path)
+    return paths
+
+
+def _settings(exp, setting) -> dict:
+    d = setting.as_dict()
+    d.update(device=exp.device, scene=f"experiment {exp.name}", setting=setting.name)
+    return d
+
+
+def report(result: dict) -> str:
+    r = result["run"]
+    head = (
+        f"Experiment {r['experiment']} (device {result['device']}, {result['task']}): "
+        f"{r['participants']} virtual participants, seed {r['seed']}, {r['trials']} trials, "
+        f"{r['timeouts']} timeouts, {r['sim_time_s']:.0f} s simulated"
+    )
+    if len(r.get("run_with", ())) > 1:
+        head += f"; {' + '.join(r['run_with'])} together in {r['wall_s']:.1f} s"
+    else:
+        head += f" in {r['wall_s']:.1f} s"
+    return head + "\n\n" + format_tables(result["summary"], result["task"]) + "\n"
