@@ -14,8 +14,7 @@ import pytest
 
 from app.web.workspace import Z_HAND, Z_POINTER, Z_PROXY, Z_TOOL
 from scenes.arm import PAGE_DEFAULT_ARM, arm_preset
-
-from .conftest import drag, node_xy, number_box, open_tab, view, wait_for, world_xy
+from tests.support.browser import drag, node_xy, number_box, open_tab, view, wait_for, world_xy
 
 pytestmark = pytest.mark.browser
 

@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from .conftest import drag, node_xy, open_tab, view, wait_for, world_xy
+from tests.support.browser import drag, node_xy, open_tab, view, wait_for, world_xy
 
 pytestmark = pytest.mark.browser
 

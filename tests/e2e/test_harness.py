@@ -6,7 +6,8 @@ import time
 
 import pytest
 
-from .conftest import drag, free_port, node_xy, wait_ready
+from app.telemetry.viewer import free_port
+from tests.support.browser import drag, node_xy, wait_ready
 
 pytestmark = pytest.mark.browser
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
+from app.telemetry.viewer import free_port
 from app.web.capacity import Limits
-from tests.app.raw_client import become_a_tab, connect, drain
-from tests.app.test_telemetry import read_back, series
-
-from .conftest import free_port, open_tab, wait_for
+from tests.support.browser import open_tab, wait_for
+from tests.support.raw_client import become_a_tab, connect, drain
+from tests.support.recordings import read_back, series
 
 pytestmark = pytest.mark.browser
 

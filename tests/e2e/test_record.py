@@ -11,9 +11,9 @@ import time
 import numpy as np
 import pytest
 
-from tests.app.test_telemetry import duration_type, read_back, series
-
-from .conftest import drag, free_port, node_xy, open_tab, view, wait_for, world_xy
+from app.telemetry.viewer import free_port
+from tests.support.browser import drag, node_xy, open_tab, view, wait_for, world_xy
+from tests.support.recordings import duration_type, read_back, series
 
 pytestmark = pytest.mark.browser
 

@@ -13,8 +13,7 @@ import pytest
 
 from app.web.numbers import format_number
 from app.web.page import ARM_FIELDS, LAW_FIELDS
-
-from .conftest import number_box, open_tab, view, wait_for
+from tests.support.browser import number_box, open_tab, view, wait_for
 
 pytestmark = pytest.mark.browser
 

@@ -13,7 +13,7 @@ from scenes.presets import get_setting
 from scenes.sample import FIELDS, samples_to_array
 from scenes.scripted import ScriptedHand, run_trial
 from scenes.world import make_world
-from tests.app.test_telemetry import read_back, series
+from tests.support.recordings import read_back, series
 
 
 def assert_recorded(rows: dict, samples: list) -> None:

@@ -3,13 +3,13 @@ and with a raw websocket client; a port in use; --port 0."""
 
 from __future__ import annotations
 
-import os
 import socket
 import subprocess
 import sys
 import time
 import urllib.error
 import urllib.request
+from pathlib import Path
 
 import pytest
 import websockets.exceptions
@@ -17,10 +17,9 @@ import websockets.exceptions
 from app.telemetry.viewer import free_port
 from app.web.front_door import FrontDoor, PortInUse, is_loopback
 from app.web.server import DemoServer
+from tests.support.raw_client import become_a_tab, connect, drain
 
-from .raw_client import become_a_tab, connect, drain
-
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+ROOT = str(Path(__file__).resolve().parents[3])
 
 
 def _door(host="127.0.0.1", token=None, port=8080) -> FrontDoor:

@@ -7,13 +7,13 @@ import base64
 import csv
 import io
 import math
-import os
 import signal
 import subprocess
 import sys
 import time
 import urllib.request
 import wave
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -28,7 +28,7 @@ from app.web.server import SCENES, DemoServer
 from app.web.workspace import workspace_frame
 from scenes.presets import experiment_for
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+ROOT = str(Path(__file__).resolve().parents[3])
 
 
 def test_parser_defaults_follow_contract_2():

@@ -15,8 +15,8 @@ import pytest
 
 from app.telemetry.schema import SATURATED, SIGNALS
 from app.telemetry.viewer import free_port
-from tests.app.test_telemetry import read_back, series
-from tests.e2e.chromium import CHROMIUM, CHROMIUM_ARGS, VIEWPORT
+from tests.support.chromium import CHROMIUM, CHROMIUM_ARGS, VIEWPORT
+from tests.support.recordings import read_back, series
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -5,21 +5,13 @@ from __future__ import annotations
 
 import logging
 import socket
-import time
 
 import pytest
 
 from app.web.capacity import DEFAULT_MAX_SESSIONS, MEASURED_REAL_TIME_SESSIONS, Limits
 from app.web.server import DemoServer
-
-from .raw_client import become_a_tab, connect, drain, gui_update, send
-
-
-def until(pred, timeout=15.0, what="it"):
-    end = time.monotonic() + timeout
-    while not pred():
-        assert time.monotonic() < end, f"timed out waiting for {what}"
-        time.sleep(0.05)
+from tests.support.raw_client import become_a_tab, connect, drain, gui_update, send
+from tests.support.waiting import until
 
 
 def test_limits_rule():
@@ -51,10 +43,11 @@ def _tab(server, ws):
 
 
 def _running(server, cid) -> bool:
+    """The tab's session steps on (0.1 s of sim time within the deadline, whatever the load)."""
     s = server.tabs[cid].session
     t0 = s.stats.sim_time
-    time.sleep(0.3)
-    return s.running and s.stats.sim_time > t0 + 0.1 and s.stats.error is None
+    until(lambda: s.stats.sim_time > t0 + 0.1, what="the session to step on")
+    return s.running and s.stats.error is None
 
 
 def test_n_plus_one_clients_the_last_is_refused_the_first_n_run_on():

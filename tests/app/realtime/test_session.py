@@ -154,15 +154,38 @@ def test_listeners_get_every_sample_and_their_errors_are_contained():
     assert [x.px for x in got] == list(range(15))
 
 
-def test_thread_runs_in_real_time_and_stops():
+class HaltingClock:
+    """The session thread's wall clock: its own sleeps advance it, up to `until` s,
+    where it stops (and `reached` is set). The thread runs as fast as it can and
+    the run does not depend on the machine's load."""
+
+    def __init__(self, until: float) -> None:
+        self.now = 0.0
+        self.until = until
+        self.reached = threading.Event()
+
+    def __call__(self) -> float:
+        return self.now
+
+    def sleep(self, dt: float) -> None:
+        if self.now + dt <= self.until + 1e-12:
+            self.now += dt
+            time.sleep(0)  # let the other threads run
+        else:
+            self.reached.set()
+            time.sleep(0.001)
+
+
+def test_thread_steps_against_its_clock_and_stops():
     w = make_world("III", "C2")
-    s = Session(w, name="t").start()
+    clock = HaltingClock(until=0.6)
+    s = Session(w, name="t", clock=clock, sleep=clock.sleep).start()
     try:
-        time.sleep(0.6)
+        assert clock.reached.wait(60)
+        assert s.call(lambda world: world.t) == pytest.approx(0.6, abs=w.T)
         st = s.stats
-        assert st.sim_time == pytest.approx(0.6, abs=0.15)
-        assert s.call(lambda world: world.t) > 0.3
-        assert s.lag_percentile(50) < 0.02
+        assert st.sim_time == pytest.approx(0.6, abs=w.T)
+        assert st.stalls == 0 and s.lag_percentile(50) < 0.02
     finally:
         s.stop()
     assert not s.running

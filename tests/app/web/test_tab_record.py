@@ -15,7 +15,8 @@ from app.realtime.session import Session
 from app.realtime.world_view import build_world
 from app.web.server import DEFAULT_RECORDINGS
 from app.web.tab_record import TabRecorder
-from tests.app.test_telemetry import read_back, series
+from tests.support.recordings import read_back, series
+from tests.support.waiting import until
 
 
 def _parse(*argv: str) -> argparse.Namespace:
@@ -47,13 +48,6 @@ def test_recordings_flag_default_and_validation(tmp_path: Path, capsys) -> None:
         recordings_dir(str(a_file))
 
 
-def _wait(pred, timeout: float = 10.0):
-    end = time.monotonic() + timeout
-    while not pred():
-        assert time.monotonic() < end, "timed out"
-        time.sleep(0.01)
-
-
 class _Page:
     """What the recorder reports to (the page's `show_recording` / `record_failed`)."""
 
@@ -79,11 +73,11 @@ def test_toggle_on_off_writes_a_new_file_each_time(tmp_path: Path) -> None:
     k = 0
     for on in (True, False, True, False):
         rec.want(on)
-        _wait(lambda on=on: rec.recording == on and (not on or page.status))
+        until(lambda on=on: rec.recording == on and (not on or page.status))
         for _ in range(40):  # 0.2 s of sim time per round
             k += 1
             session.advance(now=k * 0.005)
-    _wait(lambda: len(rec.saved) == 2)
+    until(lambda: len(rec.saved) == 2)
     assert [s.split()[0] for s in page.status] == ["Recording", "Saved", "Recording", "Saved"]
     first, second = rec.saved
     assert first != second and first.parent == second.parent == folder
@@ -103,7 +97,7 @@ def test_close_while_recording_closes_the_file(tmp_path: Path) -> None:
     session = Session(build_world("B", "positioning"), clock=lambda: 0.0)
     rec = TabRecorder(session, tmp_path, "tab2")
     rec.want(True)
-    _wait(lambda: rec.recording)
+    until(lambda: rec.recording)
     for k in range(1, 41):
         session.advance(now=k * 0.005)
     path = rec.close()
@@ -126,13 +120,13 @@ def test_a_folder_that_cannot_be_used_is_reported_and_the_session_runs_on(tmp_pa
     assert session.advance(now=0.0) == [] and session.advance(now=0.05)  # still stepping
     (tmp_path / "gone").mkdir()  # fixed: the next toggle works
     rec.want(True)
-    _wait(lambda: rec.recording)
+    until(lambda: rec.recording)
     assert rec.close().parent == gone
 
 
 def _record_until_capped(rec: TabRecorder, session: Session, page: _Page) -> None:
     rec.want(True)
-    _wait(lambda: rec.recording)
+    until(lambda: rec.recording)
     k = 0
     while rec.recording:  # step the world (0.1 s of sim time per round) until a cap closes it
         for _ in range(20):
@@ -170,7 +164,7 @@ def test_the_folder_budget_stops_a_recording_and_refuses_the_next(tmp_path: Path
     read_back(rec.saved[-1])  # readable
     (tmp_path / "more.rrd").write_bytes(b"\0" * 300_000)
     rec.want(True)
-    _wait(lambda: len(page.errors) == 2)
+    until(lambda: len(page.errors) == 2)
     assert "the recordings folder is full" in page.errors[1] and not rec.recording
 
 

@@ -13,8 +13,8 @@ import rerun as rr
 from app.cli import review as review_cli
 from app.telemetry import review
 from app.telemetry.recorder import Telemetry
-from tests.app.test_telemetry import SETTINGS, synthetic
-from tests.app.test_telemetry_live import assert_loopback_only, wait_for
+from tests.support.net import assert_loopback_only, wait_for
+from tests.support.recordings import SETTINGS, synthetic
 
 
 def parse(*argv: str) -> argparse.Namespace:

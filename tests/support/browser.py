@@ -1,0 +1,136 @@
+"""Driving the demonstrator's page in headless Chromium (the e2e tests and the benchmarks).
+
+Facts from the design (measured on this machine): Debian's /usr/bin/chromium
+driven by Playwright, software WebGL (swiftshader), a small 800x600 viewport,
+`?fixedDpr=0.5`, the environment map off. A page is ready when the server sees
+a client whose camera has `image_width > 0`, the nodes are in
+`window.__viserMutable.nodeRefFromName` and the canvas is opaque. A node's
+screen position comes from projecting its three.js object with
+`__viserMutable.camera`; a drag is page.mouse down / move / up on it.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import time
+from collections.abc import Callable
+
+from tests.support.chromium import CHROMIUM, CHROMIUM_ARGS, VIEWPORT
+from tests.support.waiting import until
+
+READY_TIMEOUT = 60.0  # s; software WebGL on 2 cores is slow to start
+
+_PROJECT = """(name) => {
+  const m = window.__viserMutable;
+  const o = m && m.nodeRefFromName[name];
+  if (!o || !m.camera || !m.canvas) return null;
+  o.updateWorldMatrix(true, false);
+  const v = o.getWorldPosition(o.position.clone()).project(m.camera);
+  const r = m.canvas.getBoundingClientRect();
+  return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
+}"""
+_WORLD_TO_SCREEN = """([x, y, z]) => {
+  const m = window.__viserMutable;
+  const root = m.nodeRefFromName[''] || m.scene;
+  const v = root.localToWorld(m.camera.position.clone().set(x, y, z)).project(m.camera);
+  const r = m.canvas.getBoundingClientRect();
+  return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
+}"""
+_READY = """(names) => {
+  const m = window.__viserMutable;
+  if (!m || !m.canvas || !m.camera) return false;
+  for (const n of names) if (m.nodeRefFromName[n] === undefined) return false;
+  return getComputedStyle(m.canvas).opacity === '1';
+}"""
+
+
+def wait_for(pred: Callable[[], object], timeout: float, what: str, every: float = 0.05):
+    """Poll pred() until it is truthy; returns its value or fails the test."""
+    return until(pred, timeout, what, every)
+
+
+class Browser:
+    """One headless Chromium with a fresh user-data dir; pages are tabs."""
+
+    def __init__(self, pw) -> None:
+        self.user_data = tempfile.mkdtemp(prefix="hg-chromium-")
+        self.context = pw.chromium.launch_persistent_context(
+            self.user_data,
+            executable_path=CHROMIUM,
+            args=CHROMIUM_ARGS,
+            headless=True,
+            viewport=VIEWPORT,
+        )
+
+    def open(self, url: str):
+        page = self.context.new_page()
+        page.goto(url + "/?fixedDpr=0.5")
+        return page
+
+    def close(self) -> None:
+        try:
+            self.context.close()
+        finally:
+            shutil.rmtree(self.user_data, ignore_errors=True)
+
+
+def wait_ready(page, nodes: list[str], client_ready: Callable[[], bool] | None = None) -> None:
+    """Wait for the server-side client (if given) and the page's nodes and canvas."""
+    if client_ready is not None:
+        wait_for(client_ready, READY_TIMEOUT, "a client with a camera")
+    page.wait_for_function(_READY, arg=nodes, timeout=READY_TIMEOUT * 1000)
+
+
+def node_xy(page, name: str) -> tuple[float, float]:
+    """Screen position (CSS px) of scene node `name`."""
+    xy = page.evaluate(_PROJECT, name)
+    assert xy is not None, f"node {name} not in the page"
+    return float(xy[0]), float(xy[1])
+
+
+def world_xy(page, x: float, y: float, z: float = 0.0) -> tuple[float, float]:
+    """Screen position (CSS px) of viser world point (x, y, z)."""
+    sx, sy = page.evaluate(_WORLD_TO_SCREEN, [x, y, z])
+    return float(sx), float(sy)
+
+
+def number_box(page, field):
+    """The text box of an `app.web.numbers.NumberField`: the input of the form its label is in."""
+    label = page.locator(f'label[for="{field.handle._impl.uuid}"]')
+    return label.locator("xpath=ancestor::form[1]//input")
+
+
+def drag(page, start, end, steps: int = 20, step_s: float = 0.04, hold: float = 0.0) -> None:
+    """Press at `start`, move to `end` in `steps` (viser sends ~20 Hz), release."""
+    (x0, y0), (x1, y1) = start, end
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    for i in range(1, steps + 1):
+        a = i / steps
+        page.mouse.move(x0 + a * (x1 - x0), y0 + a * (y1 - y0))
+        time.sleep(step_s)
+    if hold:
+        time.sleep(hold)
+    page.mouse.up()
+
+
+def open_tab(browser, demo):
+    """Open a tab; returns (page, its TabApp) once the page is ready."""
+    before = set(demo.tabs)
+    page = browser.open(demo.url)
+
+    def new_tab():
+        for cid, tab in list(demo.tabs.items()):
+            if cid not in before and tab.client.camera._state.image_width > 0:
+                return tab
+        return None
+
+    tab = wait_for(new_tab, 60, "a session for the new tab")
+    wait_ready(page, ["/ws/tool_grab", "/ws/tool"])
+    wait_for(lambda: tab.page._world_key is not None, 10, "the first refresh")
+    return page, tab
+
+
+def view(tab):
+    return tab.session.snapshot().view

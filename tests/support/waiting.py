@@ -1,0 +1,21 @@
+"""Waiting in the tests: poll a condition until a deadline (never a pass/fail on speed)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import TypeVar
+
+V = TypeVar("V")
+
+
+def until(pred: Callable[[], V], timeout: float = 15.0, what: str = "it", period=0.05) -> V:
+    """Poll `pred` every `period` s until it returns something true, and return that;
+    fail the test after `timeout` s."""
+    end = time.monotonic() + timeout
+    while True:
+        v = pred()
+        if v:
+            return v
+        assert time.monotonic() < end, f"timed out after {timeout} s waiting for {what}"
+        time.sleep(period)
