@@ -1,14 +1,14 @@
 """Statistics of the paper: mean and sd per setting, paired two-sided t-tests.
 
 Paired t-test of samples a, b (same length n, pairs i = same participant and,
-for positioning, the same target):
+for positioning, the same target), `scipy.stats.ttest_rel`:
 
-    d_i = a_i - b_i,   t = mean(d) / (sd(d) / sqrt(n)),   df = n - 1
-    p   = 2 P(T_df > |t|) = I_{df / (df + t^2)}(df / 2, 1 / 2)
+    d_i = a_i - b_i,   t = mean(d) / (sd(d) / sqrt(n)),   df = n - 1,   p = 2 P(T_df > |t|)
 
-with sd the sample standard deviation (n - 1) and I the regularized
-incomplete beta function (scipy.special.betainc). Stars as in the paper:
-"**" for p < 0.01, "*" for p < 0.05.
+with sd the sample standard deviation (n - 1). All differences equal (sd = 0)
+is decided here: t = +-inf, p = 0, or t = NaN, p = 1 when they are all 0.
+Stars as in the paper: "**" for p < 0.01, "*" for p < 0.05. scipy.stats is
+imported on first use (it takes longer to import than the CLI takes to parse).
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ def mean_sd(values: Sequence[float]) -> tuple[float, float]:
 
 
 def paired_t(a: Sequence[float], b: Sequence[float]) -> TTest:
-    """Paired two-sided t-test of a - b.
+    """Paired two-sided t-test of a - b (`scipy.stats.ttest_rel`).
 
     Raises ValueError if the lengths differ or there are fewer than 2 pairs.
     All differences equal: t = +-inf, p = 0 (or t = NaN, p = 1 if all are 0).
@@ -52,25 +52,26 @@ def paired_t(a: Sequence[float], b: Sequence[float]) -> TTest:
     if n < 2:
         raise ValueError(f"a paired t-test needs at least 2 pairs, got {n}")
     d = [float(x) - float(y) for x, y in zip(a, b, strict=True)]
-    m, sd = mean_sd(d)
     df = n - 1
-    if sd == 0.0:
-        if m == 0.0:
+    if min(d) == max(d):  # no spread: scipy would warn and give NaN for all-zero
+        if d[0] == 0.0:
             return TTest(math.nan, df, 1.0)
-        return TTest(math.copysign(math.inf, m), df, 0.0)
-    t = m / (sd / math.sqrt(n))
-    return TTest(t, df, two_sided_p(t, df))
+        return TTest(math.copysign(math.inf, d[0]), df, 0.0)
+    from scipy.stats import ttest_rel
+
+    r = ttest_rel([float(x) for x in a], [float(y) for y in b])
+    return TTest(float(r.statistic), df, float(r.pvalue))
 
 
 def two_sided_p(t: float, df: int) -> float:
     """2 P(T_df > |t|) for Student's t with df degrees of freedom."""
-    from scipy.special import betainc
+    from scipy.stats import t as student_t
 
     if df < 1:
         raise ValueError(f"df must be >= 1, got {df!r}")
     if math.isinf(t):
         return 0.0
-    return float(betainc(df / 2.0, 0.5, df / (df + t * t)))
+    return float(2.0 * student_t.sf(abs(t), df))
 
 
 def stars(p: float) -> str:
