@@ -37,6 +37,11 @@ SETTLE_S = 1.5  # typing that stopped this long ago is committed as if Enter was
 _NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?", re.ASCII)
 
 
+def finite(*v: object) -> bool:
+    """Every value is a real number (int or float) and finite."""
+    return all(isinstance(x, (int, float)) and math.isfinite(x) for x in v)
+
+
 def _shown(text: str) -> str:
     """The typed text as quoted in a message (long texts cut)."""
     if len(text) <= MAX_CHARS:

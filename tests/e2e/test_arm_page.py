@@ -36,7 +36,7 @@ def test_a_held_pointer_shows_the_robot_push_as_offsets(browser, demo):
     page, tab = open_tab(browser, demo)
     arm = tab.session.call(lambda w: w.hand.params)
     assert arm == arm_preset(PAGE_DEFAULT_ARM, "B")  # the page's default arm
-    assert tab.page.gui_arm_preset.value == PAGE_DEFAULT_ARM
+    assert tab.page.arm_panel.gui_preset.value == PAGE_DEFAULT_ARM
     _by_id(page, tab.page.gui_sound).click()  # force sound on
     _choose(page, tab.page.gui_e_gain, "x10")  # e magnified ten times
     page.get_by_role("button", name="Start trial").click()
@@ -111,7 +111,7 @@ def test_compare_h_runs_end_to_end_and_a_drag_cancels_it(browser, demo):
         "window.__viserMutable.nodeRefFromName['/ws/compare/' + n].visible)"
     )
     assert shown == [True, True, True, True]
-    t, *ys = tab.page.compare_plot.gui_plot.data  # the approach, one series per setting
+    t, *ys = tab.page.compare_panel.plot.gui_plot.data  # the approach, one series per setting
     assert len(ys) == 4 and all(np.isfinite(y).sum() > 50 for y in ys)
 
     # Again, and a drag takes over: cancelled cleanly, the rows so far kept.
@@ -139,7 +139,7 @@ def test_arm_panel_rejects_bad_values_and_applies_presets(browser, demo):
     page, tab = open_tab(browser, demo)
     before = tab.session.call(lambda w: w.hand.params)
     page.get_by_text("Arm parameters", exact=True).click()  # open the folder
-    mass = number_box(page, tab.page.gui_arm["mass"])
+    mass = number_box(page, tab.page.arm_panel.gui_fields["mass"])
     mass.wait_for(state="visible", timeout=10_000)
     mass.fill("50")
     mass.press("Enter")
@@ -149,15 +149,15 @@ def test_arm_panel_rejects_bad_values_and_applies_presets(browser, demo):
     time.sleep(0.3)
     assert tab.session.call(lambda w: w.hand.params) == before  # nothing changed
     # A valid value applies, and the preset selector says "custom".
-    stiffness = number_box(page, tab.page.gui_arm["stiffness"])
+    stiffness = number_box(page, tab.page.arm_panel.gui_fields["stiffness"])
     stiffness.fill("6.5e2")  # typed as a scientist writes it
     stiffness.press("Enter")
     wait_for(lambda: tab.session.call(lambda w: w.hand.params.stiffness) == 650.0, 10, "k_a")
-    wait_for(lambda: tab.page.gui_arm_preset.value == "custom", 5, "custom")
+    wait_for(lambda: tab.page.arm_panel.gui_preset.value == "custom", 5, "custom")
     # A preset keeps the device's grip; the feed-forward box is its own choice.
-    _choose(page, tab.page.gui_arm_preset, "stiff")
+    _choose(page, tab.page.arm_panel.gui_preset, "stiff")
     wait_for(lambda: tab.session.call(lambda w: w.hand.params) == arm_preset("stiff", "B"), 10, "")
-    _by_id(page, tab.page.gui_feedforward).click()
+    _by_id(page, tab.page.arm_panel.gui_feedforward).click()
     want = arm_preset("stiff", "B", feedforward=False)
     wait_for(lambda: tab.session.call(lambda w: w.hand.params) == want, 10, "feed-forward off")
     page.get_by_text("damping ratio", exact=False).first.wait_for(timeout=10_000)
@@ -165,6 +165,6 @@ def test_arm_panel_rejects_bad_values_and_applies_presets(browser, demo):
     _choose(page, tab.page.gui_device, "A: five-bar linkage")
     wait_for(lambda: view(tab).device == "A", 15, "device A")
     assert tab.session.call(lambda w: w.hand.params) == arm_preset("stiff", "A", feedforward=False)
-    wait_for(lambda: tab.page.gui_arm_preset.value == "stiff", 5, "the selector")
+    wait_for(lambda: tab.page.arm_panel.gui_preset.value == "stiff", 5, "the selector")
     assert not tab.page.gui_e_gain.visible  # the magnified e is for device B
     assert tab.session.stats.error is None

@@ -44,7 +44,7 @@ def test_preset_c3_sets_h(browser, demo):
 
 def test_invalid_k_shows_an_error_and_the_session_runs_on(browser, demo):
     page, tab = open_tab(browser, demo)
-    label = page.locator(f'label[for="{tab.page.gui_params["K"].handle._impl.uuid}"]')
+    label = page.locator(f'label[for="{tab.page.guidance.gui_params["K"].handle._impl.uuid}"]')
     k_input = label.locator("xpath=ancestor::form[1]//input")
     k_input.fill("-5")
     k_input.press("Enter")

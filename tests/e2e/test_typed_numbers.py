@@ -11,8 +11,9 @@ import time
 
 import pytest
 
+from app.web.arm_panel import ARM_FIELDS
+from app.web.guidance_panel import LAW_FIELDS
 from app.web.numbers import format_number
-from app.web.page import ARM_FIELDS, LAW_FIELDS
 from tests.support.browser import number_box, open_tab, view, wait_for
 
 pytestmark = pytest.mark.browser
@@ -40,10 +41,10 @@ def _fields(tab):
     page = tab.page
     out = []
     for name, (unit, lo, hi, _) in LAW_FIELDS.items():
-        out.append((page.gui_params[name], name, unit, lo, hi,
+        out.append((page.guidance.gui_params[name], name, unit, lo, hi,
                     lambda n=name: getattr(view(tab).setting, n)))  # fmt: skip
     for name, (label, unit, lo, hi, _) in ARM_FIELDS.items():
-        out.append((page.gui_arm[name], label, unit, lo, hi,
+        out.append((page.arm_panel.gui_fields[name], label, unit, lo, hi,
                     lambda n=name: getattr(view(tab).arm_params, n)))  # fmt: skip
     return out
 
@@ -95,7 +96,7 @@ def test_f_tau_on_the_five_bar_and_typing_that_settles_without_enter(browser, de
     tab.page.gui_device.value = "A: five-bar linkage"  # as the dropdown would
     tab.page._on_world_choice(type("E", (), {"client": tab.client})())
     wait_for(lambda: view(tab).device == "A", 20, "device A")
-    field = tab.page.gui_params["F_tau"]
+    field = tab.page.guidance.gui_params["F_tau"]
     wait_for(lambda: field.visible, 10, "the F_tau field")
     fields = [f for f in _fields(tab) if f[1] == "F_tau"]
     for text in ("6E+04", "1/1600", "  2.5  ", "abc"):

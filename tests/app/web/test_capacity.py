@@ -127,7 +127,7 @@ def test_crafted_values_get_a_message_in_that_tab_only_and_bad_frames_one_log_li
         until(lambda: "unexpected task 'nowhere'" in page.gui_message.content, what="message")
         gui_update(crafted, page.gui_device._impl.uuid, "Z: a crafted device")
         until(lambda: "unexpected device" in page.gui_message.content, what="message")
-        gui_update(crafted, page.gui_controller._impl.uuid, "rm -rf")
+        gui_update(crafted, page.guidance.gui_controller._impl.uuid, "rm -rf")
         until(lambda: "unexpected controller" in page.gui_message.content, what="message")
         until(lambda: page.gui_task.value == "positioning", what="the task in use shown again")
         assert _running(server, a) and _running(server, b)

@@ -22,9 +22,9 @@ import pytest
 from app.cli.serve import add_parser
 from app.realtime.world_view import build_world, view_of
 from app.telemetry.viewer import free_port
-from app.web.page import beep_wav
 from app.web.results import ResultsTable
 from app.web.server import SCENES, DemoServer
+from app.web.sound import beep_wav
 from app.web.workspace import workspace_frame
 from scenes.presets import experiment_for
 
@@ -143,7 +143,7 @@ def test_serve_with_record_writes_an_rrd_per_tab(tmp_path):
 
 
 def test_force_sound_follows_the_force_and_is_silent_when_it_hardly_pushes():
-    from app.web.page import SOUND_LEVELS, force_level, force_tone, tone_step
+    from app.web.sound import SOUND_LEVELS, force_level, force_tone, tone_step
     from scenes.presets import get_setting
     from scenes.sample import Sample
 
@@ -168,7 +168,7 @@ def test_force_sound_follows_the_force_and_is_silent_when_it_hardly_pushes():
 
 
 def test_arm_fields_widen_the_cited_ranges_and_the_arm_line_says_it():
-    from app.web.page import ARM_FIELDS, PAGE_SPAN, arm_line
+    from app.web.arm_panel import ARM_FIELDS, PAGE_SPAN, arm_line
     from scenes.arm import ARM_RANGES, arm_preset
 
     for name in ("mass", "stiffness"):
@@ -182,7 +182,7 @@ def test_arm_fields_widen_the_cited_ranges_and_the_arm_line_says_it():
 
 def test_compare_table_has_a_row_per_setting_with_its_numbers():
     from app.realtime import compare
-    from app.web.page import compare_table
+    from app.web.compare_panel import compare_table
 
     w = build_world("B", "positioning")
     c = compare.start(w, arm="normal")

@@ -1,0 +1,136 @@
+"""The page's "Arm (the person)" folder: who holds the handle.
+
+The preset (relaxed / normal / stiff / rigid with the device's grip; "custom"
+after an edit), the feed-forward internal model, a line with the arm's natural
+frequency, damping ratio and what 1 N does to it, and each parameter as a
+typed number (`ARM_FIELDS`, the cited ranges of scenes/arm.py widened by
+`PAGE_SPAN`). Callbacks only queue commands on the session
+(`app.realtime.autopilot.set_own_arm`); `sync(arm)` copies the world's arm back.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+from app.realtime.autopilot import own_arm, set_own_arm
+from app.web.numbers import NumberField, finite
+from scenes.arm import (
+    ARM_PRESETS,
+    ARM_RANGES,
+    DEFAULT_FEEDFORWARD,
+    PAGE_DEFAULT_ARM,
+    arm_preset,
+    preset_of,
+)
+
+if TYPE_CHECKING:
+    from app.web.page import Page
+
+PAGE_SPAN = 10.0  # the page accepts the arm's cited ranges widened this much either way
+_k, _m, _b = ARM_RANGES["stiffness"], ARM_RANGES["mass"], ARM_RANGES["damping"]
+# The arm's fields: name -> (label, unit, low, high, step). Values outside get a
+# visible message and change nothing.
+ARM_FIELDS: dict[str, tuple[str, str, float, float, float]] = {
+    "mass": ("mass", "kg", _m[0] / PAGE_SPAN, _m[1] * PAGE_SPAN, 0.01),
+    "stiffness": ("stiffness", "N/m", _k[0] / PAGE_SPAN, _k[1] * PAGE_SPAN, 1.0),
+    "damping": ("damping", "N s/m", 0.0, _b[1] * PAGE_SPAN, 0.1),
+    "grip_stiffness": ("grip stiffness", "N/m", 0.0, 1e5, 1.0),
+    "grip_damping": ("grip damping", "N s/m", 0.0, 1e4, 0.1),
+    "force_cap": ("force cap", "N", 0.0, 500.0, 0.1),
+    "smoothing": ("pointer smoothing", "s", 1e-3, 1.0, 0.001),
+}
+CUSTOM_ARM = "custom"  # shown in the preset selector when the arm is no preset
+
+
+def arm_line(p) -> str:
+    """The arm in words: its natural frequency and damping ratio, and what a 1 N push
+    moves at rest (pointer -> hand 1 N / k_a, hand -> tool 1 N / k_g)."""
+    grip = f"{1e3 / p.grip_stiffness:.2g} mm" if p.grip_stiffness > 0 else "inf"
+    if p.rigid:
+        return f"Arm: rigid (the hand is the pointer, k_a -> inf); 1 N moves the tool {grip}."
+    wn = p.natural_frequency
+    return (
+        f"Arm: natural frequency {wn / (2 * math.pi):.2g} Hz ({wn:.3g} rad/s), "
+        f"damping ratio {p.damping_ratio:.2f}; at 1 N the hand gives "
+        f"{1e3 / p.stiffness:.2g} mm, the grip {grip}."
+    )
+
+
+class ArmPanel:
+    """The arm controls of one page (built inside its open GUI folder)."""
+
+    def __init__(self, page: Page) -> None:
+        self.page = page
+        gui = page.client.gui
+        self._synced = None  # the arm the controls show
+        self.gui_preset = gui.add_dropdown(
+            "Arm preset",
+            ARM_PRESETS,
+            initial_value=PAGE_DEFAULT_ARM,
+            hint="co-contraction: relaxed, normal, stiff; rigid = the arm as a "
+            "position source (only the grip gives). The device's grip is kept.",
+        )
+        self.gui_feedforward = gui.add_checkbox(
+            "Feed-forward (internal model)",
+            DEFAULT_FEEDFORWARD,
+            hint="the arm adds the force its own mass needs to follow the pointer",
+        )
+        self.gui_line = gui.add_markdown("")
+        with gui.add_folder("Arm parameters", expand_by_default=False):
+            self.gui_fields: dict[str, NumberField] = {}
+            for name, (label, unit, lo, hi, _step) in ARM_FIELDS.items():
+                self.gui_fields[name] = page.number_field(
+                    label, label, unit, lo, hi, lambda x, n=name: self.set_field(n, x)
+                )
+        self.gui_preset.on_update(self._on_arm_preset)
+        self.gui_feedforward.on_update(self._on_feedforward)
+
+    def set_field(self, name: str, value: float) -> None:
+        label, unit, lo, hi, _ = ARM_FIELDS[name]
+        if not (finite(value) and lo <= value <= hi):
+            self.page.show_error(f"{label} must be in [{lo:g}, {hi:g}] {unit}, got {value!r}")
+            return
+        self.page._do(lambda w: set_own_arm(w, replace(own_arm(w), **{name: value})), f"{label}: ")
+        self.page._clear_message()
+
+    def _on_arm_preset(self, event) -> None:
+        name = self.gui_preset.value
+        if event.client is None or name == CUSTOM_ARM:
+            return
+
+        def apply(w) -> None:
+            ff = own_arm(w).feedforward
+            set_own_arm(w, arm_preset(name, w.device.name, feedforward=ff))
+
+        self.page._do(apply, f"arm {name}: ")
+        self.page._clear_message()
+
+    def _on_feedforward(self, event) -> None:
+        if event.client is None:
+            return
+        on = bool(self.gui_feedforward.value)
+        self.page._do(
+            lambda w: set_own_arm(w, replace(own_arm(w), feedforward=on)), "feed-forward: "
+        )
+        self.page._clear_message()
+
+    def forget(self) -> None:
+        """The next `sync` shows the arm in use again (after an input was refused)."""
+        self._synced = None
+
+    def sync(self, arm) -> None:
+        """Show the world's arm (`ArmParams`) when it changed."""
+        if arm == self._synced:
+            return
+        self._synced = arm
+        for name, h in self.gui_fields.items():
+            h.set_value(float(getattr(arm, name)))
+        preset = preset_of(arm) or CUSTOM_ARM
+        options = ARM_PRESETS if preset != CUSTOM_ARM else (*ARM_PRESETS, CUSTOM_ARM)
+        if tuple(self.gui_preset.options) != options:
+            self.gui_preset.options = options
+        self.gui_preset.value = preset
+        self.gui_feedforward.value = bool(arm.feedforward)
+        self.gui_line.content = arm_line(arm)

@@ -1,0 +1,124 @@
+"""The page's "Compare H" folder: the button, the status line, the table and the plot.
+
+One click makes a `app.realtime.compare.Compare` the world's driver (on a
+positioning world of the same device, carrying the person's arm over if the
+page was on another task): one virtual person reaches one target under C0, C1,
+C2, C3 in turn. The table (`compare_table`) shows T, D and the overshoot per
+setting as the rows arrive; the workspace overlays the paths and
+`app.web.plots.ComparePlot` the approach.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from app.realtime import compare
+from app.realtime.autopilot import carry_arm, disengage, own_arm
+from app.realtime.world_view import build_world
+from app.web.plots import ComparePlot
+from app.web.workspace import COMPARE_COLORS
+from scenes.arm import preset_of
+
+if TYPE_CHECKING:
+    from app.web.page import Page
+
+COMPARE_HINT = "One click: the same person, the same target, four settings (about 10 s)."
+
+
+class ComparePanel:
+    """The Compare H controls of one page (built inside its open GUI folder)."""
+
+    def __init__(self, page: Page) -> None:
+        self.page = page
+        gui = page.client.gui
+        self.gui_button = gui.add_button(
+            "Compare H (C0, C1, C2, C3)",
+            hint="the virtual participant reaches the top target under no guidance, "
+            "H = 0.5 s (too slow), 0.1 s and 0.01 s (too fast), one after the other; "
+            "any other choice or a drag cancels it",
+        )
+        self.gui_status = gui.add_markdown(COMPARE_HINT)
+        self.gui_table = gui.add_html("")
+        self.plot = ComparePlot(gui, compare.SETTINGS, COMPARE_COLORS)
+        self._shown = None  # what the table shows: (serial, status, current, rows)
+        self.gui_button.on_click(lambda e: self.start())
+
+    def start(self) -> None:
+        """The button: start a comparison on this tab's session."""
+        page = self.page
+        v = page._view
+        world = None
+        if v is not None and v.task != "positioning":  # Compare H reaches: positioning
+            try:
+                world = build_world(v.device, "positioning", "C2")
+            except Exception as exc:
+                page.show_error(f"compare H: {exc}")
+                return
+        session = page.session
+
+        def go(w) -> None:
+            if world is not None:
+                carry_arm(w, world)
+                disengage(w)
+                session.replace_world(world)
+                w = world
+            arm = own_arm(w)
+            compare.start(w, arm=preset_of(arm), feedforward=arm.feedforward)
+
+        page._do(go, "compare H: ")
+        page._clear_message()
+
+    def draw_table(self, c) -> None:
+        """The Compare H table and status line (only when they change)."""
+        key = None if c is None else (c.serial, c.status, c.current, len(c.rows))
+        if key == self._shown:
+            return
+        self._shown = key
+        if c is None:  # a new world: nothing compared in it yet
+            self.gui_table.content = ""
+            self.gui_status.content = COMPARE_HINT
+            return
+        self.gui_table.content = compare_table(c)
+        if c.status == "running":
+            i = c.settings.index(c.current) if c.current in c.settings else len(c.rows)
+            text = f"Running **{c.current}** ({i + 1} of {len(c.settings)}), {c.arm}."
+        elif c.status == "done":
+            text = (
+                f"Done in {c.duration:.1f} s, {c.arm}: the paths in the workspace, "
+                "the approach in the plot."
+            )
+        else:
+            text = f"Stopped after {len(c.rows)} of {len(c.settings)} ({c.note})."
+        self.gui_status.content = text
+
+
+def compare_table(c) -> str:
+    """HTML table of a comparison (`app.realtime.compare.CompareView`): legend swatch, setting,
+    T (s), D (mm), overshoot (mm); a row per setting, "..." until it is run."""
+    done = {r.setting: r for r in c.rows}
+    head = "".join(
+        f'<th style="text-align:{a};padding:1px 5px">{h}</th>'
+        for h, a in (("", "left"), ("setting", "left"), ("T (s)", "right"), ("D (mm)", "right"))
+    )
+    head += '<th style="text-align:right;padding:1px 5px">overshoot (mm)</th>'
+    rows = []
+    for i, (name, legend) in enumerate(zip(c.settings, c.legend, strict=True)):
+        r = done.get(name) if i < len(c.rows) else None
+        color = "rgb({},{},{})".format(*COMPARE_COLORS.get(name, (0, 0, 0)))
+        swatch = (
+            f'<span style="display:inline-block;width:18px;height:5px;background:{color}"></span>'
+        )
+        if r is None:
+            cells = ["..." if name == c.current else "", "", ""]
+        else:
+            T = f"{r.T:.2f}" if r.reached else "not reached"
+            cells = [T, f"{r.D * 1e3:.1f}", f"{r.overshoot * 1e3:.2f}"]
+        tds = "".join(f'<td style="text-align:right;padding:1px 5px">{x}</td>' for x in cells)
+        rows.append(
+            f'<tr data-setting="{name}"><td style="padding:1px 5px">{swatch}</td>'
+            f'<td style="padding:1px 5px">{name} ({legend})</td>{tds}</tr>'
+        )
+    return (
+        '<table class="compare-h" style="font-size:0.85em;border-collapse:collapse">'
+        f"<tr>{head}</tr>{''.join(rows)}</table>"
+    )
