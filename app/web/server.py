@@ -8,7 +8,8 @@
 
 One viser server; every browser tab is a client with its own `Session` (a
 world stepped in real time on its own thread), its own scene and GUI
-(`app.web.page.Page`) and a refresh thread that redraws the page at `REFRESH_HZ`.
+(`app.web.page.Page`) and a refresh thread that redraws the page at
+`app.web.tab.REFRESH_HZ` (`app.web.tab.TabApp`).
 A tab that closes stops its threads and frees its world. An error in one
 tab's session or page is logged and shown in that tab only.
 
@@ -36,7 +37,6 @@ import os
 import sys
 import threading
 import time
-import traceback
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -46,6 +46,8 @@ from app.web.capacity import (
     Limits,
     minutes,
 )
+from app.web.quiet_log import quiet_bad_messages
+from app.web.tab import DEFAULT_RECORDINGS, TabApp
 from app.web.tab_record import DEFAULT_BUDGET_BYTES, DEFAULT_MAX_BYTES
 
 if TYPE_CHECKING:  # viser is imported when serving, not when the CLI parses arguments
@@ -53,7 +55,6 @@ if TYPE_CHECKING:  # viser is imported when serving, not when the CLI parses arg
 
 log = logging.getLogger(__name__)
 
-REFRESH_HZ = 30.0  # page redraws per second
 SWITCH_INTERVAL = 0.001  # GIL switch interval while serving, s
 # --scene NAME -> (device, task)
 SCENES = {
@@ -66,137 +67,7 @@ SCENES = {
     "II": ("A", "tracking"),
 }
 DEFAULT_SCENE = "positioning"
-DEFAULT_RECORDINGS = "recordings"  # the Record toggle's folder, under the current directory
 HOUSEKEEPING_PERIOD = 1.0  # wall time between idle checks, s
-
-
-class TabApp:
-    """One browser tab: session thread + page + refresh thread."""
-
-    def __init__(
-        self,
-        client: viser.ClientHandle,
-        device: str,
-        task: str,
-        setting: str,
-        seed: int = 0,
-        recordings: str | os.PathLike[str] | None = DEFAULT_RECORDINGS,
-        number: int = 1,
-        *,
-        max_recording_bytes: int = DEFAULT_MAX_BYTES,
-        recordings_budget_bytes: int = DEFAULT_BUDGET_BYTES,
-    ) -> None:
-        from app.realtime.session import Session
-        from app.realtime.world_view import build_world, view_of
-        from app.web.page import Page
-        from app.web.tab_record import TabRecorder
-
-        self.client = client
-        self.session = Session(
-            build_world(device, task, setting, seed),
-            view=view_of,
-            name=f"session-{client.client_id}",
-        )
-        self.page = Page(client, self.session)
-        self.recorder: TabRecorder | None = None
-        if recordings is not None:
-            self.recorder = TabRecorder(
-                self.session,
-                recordings,
-                f"tab{number}",
-                scene=self._scene,
-                on_status=self.page.show_recording,
-                on_error=self.page.record_failed,
-                on_capped=self.page.record_stopped,
-                max_bytes=max_recording_bytes,
-                budget_bytes=recordings_budget_bytes,
-            )
-            self.page.on_record = self.recorder.want
-        self._stop = threading.Event()
-        self._thread = threading.Thread(
-            target=self._refresh_loop, name=f"refresh-{client.client_id}", daemon=True
-        )
-        self.refresh_errors = 0
-        self.on_error: Callable[[str], None] | None = None  # called with each traceback
-        self.idle_paused = False  # paused by the idle timeout (not by the Pause box)
-        self.page.on_input = self._wake
-
-    def start(self) -> TabApp:
-        url = getattr(self, "rerun_url", None)  # set by the telemetry hook, if any
-        ready = getattr(self, "rerun_ready", None)  # waits for the viewer to answer
-        note = getattr(self, "rerun_note", None)  # why there is no link
-        if url and ready is not None:
-            threading.Thread(target=self._link_when_ready, args=(url, ready), daemon=True).start()
-        elif url:
-            self.page.show_link("Live plots in rerun", url)
-        elif note:
-            self.page.show_note(note)
-        self.session.start()
-        self._thread.start()
-        return self
-
-    def _link_when_ready(self, url: str, ready: Callable[[], str | None]) -> None:
-        """Show the rerun link once the viewer answers, else one line why not."""
-        why = ready()
-        if why is None:
-            self.page.show_link("Live plots in rerun", url)
-        else:
-            self.page.show_note(f"Live plots in rerun: not available ({why})")
-
-    def idle_check(self, now: float, limits: Limits) -> str:
-        """Pause after `limits.idle_pause_s` without input; returns the idle state
-        ("active", "paused" or "free": the server then frees the tab)."""
-        idle = now - self.page.last_input
-        state = limits.idle_state(idle)
-        if state == "paused" and not self.idle_paused:
-            self.idle_paused = True
-            self.session.pause(True)
-            self.page.show_note(
-                f"**Paused:** no input for {minutes(limits.idle_pause_s)}. Any input resumes"
-                + (f"; after {minutes(limits.idle_free_s)} the session is freed." if
-                   limits.idle_free_s else ".")
-            )  # fmt: skip
-        return state
-
-    def _wake(self) -> None:
-        """Input arrived: undo an idle pause (the Pause box keeps its own say)."""
-        if self.idle_paused:
-            self.idle_paused = False
-            self.session.pause(bool(self.page.gui_pause.value))
-            self.page.show_note("Resumed.")
-
-    def _scene(self) -> str:
-        """The scene logged with a recording: the tab's device/task as of now."""
-        v = self.session.snapshot().view
-        return f"{v.device}/{v.task}" if v is not None else ""
-
-    def close(self) -> None:
-        self._stop.set()
-        if self.recorder is not None:
-            self.recorder.close()  # the file is complete before the session stops
-        self.page.close()
-        self.session.stop()
-        if self._thread.is_alive() and self._thread is not threading.current_thread():
-            self._thread.join(2.0)
-
-    def _refresh_loop(self) -> None:
-        period = 1.0 / REFRESH_HZ
-        next_t = time.perf_counter()
-        while not self._stop.is_set():
-            try:
-                self.page.refresh(self.session.snapshot(), time.perf_counter())
-            except Exception:  # one tab's page error never stops the others
-                self.refresh_errors += 1
-                if self.on_error is not None:
-                    self.on_error(traceback.format_exc())
-                if self.refresh_errors <= 3:
-                    log.exception("tab %s: refresh failed", self.client.client_id)
-            next_t += period
-            delay = next_t - time.perf_counter()
-            if delay < 0:
-                next_t = time.perf_counter()
-            else:
-                self._stop.wait(delay)
 
 
 class DemoServer:
@@ -451,39 +322,3 @@ def _tell(client: viser.ClientHandle, markdown: str) -> None:
         client.gui.add_markdown(markdown)
     except Exception:  # the tab went away meanwhile
         log.debug("could not tell tab %s: %s", client.client_id, markdown)
-
-
-class _OneLine(logging.Filter):
-    """Bad client messages: one line each (no traceback), at most one a second."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self._last = 0.0
-        self._quiet = 0
-
-    def filter(self, record: logging.LogRecord) -> bool:
-        if not record.exc_info:
-            return True
-        exc = record.exc_info[1]
-        now = time.monotonic()
-        if now - self._last < 1.0:
-            self._quiet += 1
-            return False
-        more = f" (+{self._quiet} more)" if self._quiet else ""
-        self._last, self._quiet = now, 0
-        record.msg = f"{record.getMessage()}: {type(exc).__name__}: {exc}"[:300] + more
-        record.args = ()
-        record.exc_info = record.exc_text = None
-        return True
-
-
-_ONE_LINE = _OneLine()
-
-
-def quiet_bad_messages() -> None:
-    """websockets logs each connection a bad message broke with a traceback:
-    make it one rate-limited line (idempotent)."""
-    for name in ("websockets.server", "websockets"):
-        logger = logging.getLogger(name)
-        if _ONE_LINE not in logger.filters:
-            logger.addFilter(_ONE_LINE)
