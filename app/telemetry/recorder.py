@@ -13,7 +13,6 @@ The live sinks bind to 127.0.0.1 (or the host asked for).
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 import os
@@ -28,7 +27,8 @@ import rerun as rr
 
 from app.telemetry.blueprint import make_blueprint
 from app.telemetry.columns import Times, scalars
-from app.telemetry.plots import NO_LIMITS, STYLES, Plots, limits_of, styles
+from app.telemetry.entries import any_values, fmt, infer_has_tau, settings_markdown
+from app.telemetry.plots import NO_LIMITS, STYLES, limits_of, styles
 from app.telemetry.schema import (
     COLUMN,
     SATURATED,
@@ -38,12 +38,11 @@ from app.telemetry.schema import (
     TIMELINE,
     sim_time_ns,
 )
+from app.telemetry.streams import Stream, open_streams
 from app.telemetry.viewer import (
     ViewerProcess,
-    free_port,
     shared_web_viewer,
     start_native_viewer,
-    url_host,
 )
 from scenes.sample import FIELDS, Sample
 
@@ -59,19 +58,6 @@ FILE_FLUSH_ROWS = 1600  # without a live viewer: bigger chunks, smaller files (1
 MAX_BUFFER_ROWS = 16000  # with a flusher thread: send inline only past 10 s at 1600 Hz
 
 _T, _SAT = COLUMN["t"], COLUMN["saturated"]
-
-
-class _Stream:
-    """One RecordingStream with its own batch size and decimation state."""
-
-    def __init__(self, rec: rr.RecordingStream, batch_rows: int, every: int = 1) -> None:
-        self.rec = rec
-        self.batch_rows = batch_rows
-        self.every = every  # keep every n-th sample (1: all of them)
-        self.phase = 0  # samples queued, mod every
-        self.pending: list[np.ndarray] = []
-        self.n_pending = 0
-        self.plots = Plots(rec, every)
 
 
 class Telemetry:
@@ -132,11 +118,10 @@ class Telemetry:
             raise ValueError(f"flush_interval_s must be > 0 s or None, got {flush_interval_s!r}")
         self.path = Path(record) if record is not None else None
         self.live = live
-        self.grpc_uri: str | None = None
         self.viewer_url: str | None = None
         self.viewer: ViewerProcess | None = None
         self._plots = bool(plots)
-        self._has_tau = has_tau if has_tau is not None else _infer_has_tau(settings or {})
+        self._has_tau = has_tau if has_tau is not None else infer_has_tau(settings or {})
         self._lock = threading.RLock()
         self._buf: list[Sample] = []
         self._settings: dict[str, object] | None = None
@@ -149,22 +134,19 @@ class Telemetry:
         self._flusher: threading.Thread | None = None
         self._stop_flusher = threading.Event()
 
-        recording_id = recording_id or uuid.uuid4().hex
-        self._streams: list[_Stream] = []
-        if live != "off":
-            port = grpc_port or free_port(host)
-            sink = rr.GrpcServerSink(
-                bind_ip=host, port=port, server_memory_limit=server_memory_limit
-            )
-            self._streams.append(
-                _Stream(_recording(application_id, recording_id, sink), flush_rows)
-            )
-            self.grpc_uri = f"rerun+http://{url_host(host)}:{port}/proxy"
-        if self.path is not None:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            sink = rr.FileSink(str(self.path), write_footer=write_footer)
-            rec = _recording(application_id, recording_id, sink)
-            self._streams.append(_Stream(rec, file_flush_rows, file_every))
+        self._streams, self.grpc_uri = open_streams(
+            record=self.path,
+            live=live != "off",
+            host=host,
+            grpc_port=grpc_port,
+            server_memory_limit=server_memory_limit,
+            flush_rows=flush_rows,
+            file_flush_rows=file_flush_rows,
+            file_every=file_every,
+            write_footer=write_footer,
+            application_id=application_id,
+            recording_id=recording_id or uuid.uuid4().hex,
+        )
         # Without a sink a RecordingStream buffers everything in memory: stay silent instead.
         self.enabled = bool(self._streams)
         # With a flusher thread, append/extend only buffer (up to a cap that bounds memory).
@@ -289,7 +271,7 @@ class Telemetry:
                 s.pending, s.n_pending = [], 0
                 self._send(s, a)
 
-    def _send(self, s: _Stream, a: np.ndarray) -> None:
+    def _send(self, s: Stream, a: np.ndarray) -> None:
         send = s.rec.send_columns
         ns = sim_time_ns(a[:, _T]) + self._offset_ns
         times = [Times(ns)]
@@ -338,8 +320,8 @@ class Telemetry:
             self._limits = limits_of(settings)
             if not self.enabled:
                 return
-            values = _any_values(settings)
-            doc = rr.TextDocument(_settings_markdown(settings), media_type="text/markdown")
+            values = any_values(settings)
+            doc = rr.TextDocument(settings_markdown(settings), media_type="text/markdown")
             if old is None:
                 self._log("session", rr.AnyValues(**values), doc)
                 return
@@ -348,7 +330,7 @@ class Telemetry:
             else:
                 t_ns = self._last_ns if self._last_ns is not None else 0
             text = "settings: " + ", ".join(
-                f"{k} {_fmt(old.get(k))} -> {_fmt(v)}" for k, v in changed.items()
+                f"{k} {fmt(old.get(k))} -> {fmt(v)}" for k, v in changed.items()
             )
             self._log(
                 "session/changes",
@@ -412,11 +394,11 @@ class Telemetry:
         if self._closed or not self.enabled:
             return
         t_ns = self._t_ns(t)
-        parts = ", ".join(f"{k}={_fmt(v)}" for k, v in info.items())
+        parts = ", ".join(f"{k}={fmt(v)}" for k, v in info.items())
         text = f"trial {trial} {event}" + (f": {parts}" if parts else "")
         self._log(
             "trials",
-            rr.AnyValues(event=event, trial=str(trial), **_any_values(info)),
+            rr.AnyValues(event=event, trial=str(trial), **any_values(info)),
             rr.TextLog(text, level="INFO"),
             t_ns=t_ns,
         )
@@ -452,48 +434,3 @@ class Telemetry:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-def _recording(application_id: str, recording_id: str, sink: object) -> rr.RecordingStream:
-    """A private RecordingStream (never rerun's global one) feeding one sink."""
-    rec = rr.RecordingStream(application_id, recording_id=recording_id)
-    rec.set_log_time_enabled(False)  # one timeline: sim_time
-    rec.set_log_tick_enabled(False)
-    rec.set_sinks(sink)
-    return rec
-
-
-# -- helpers --------------------------------------------------------------------
-
-
-def _infer_has_tau(settings: Mapping[str, object]) -> bool | None:
-    """Linkage devices (device "A", torque-limited PSMC) log joint torques."""
-    if settings.get("controller") == "tl_psmc" or settings.get("device") == "A":
-        return True
-    if settings.get("device") == "B":
-        return False
-    return None
-
-
-def _any_values(values: Mapping[str, object]) -> dict[str, object]:
-    """Scalars and strings as they are; anything else as JSON text; None dropped."""
-    out: dict[str, object] = {}
-    for k, v in values.items():
-        if v is None:
-            continue
-        if isinstance(v, bool | int | float | str):
-            out[k] = v
-        elif isinstance(v, np.generic):
-            out[k] = v.item()
-        else:
-            out[k] = json.dumps(v, default=str)
-    return out
-
-
-def _fmt(v: object) -> str:
-    return f"{v:.6g}" if isinstance(v, float) else str(v)
-
-
-def _settings_markdown(settings: Mapping[str, object]) -> str:
-    rows = "\n".join(f"| {k} | {_fmt(v)} |" for k, v in settings.items())
-    return f"### Session settings\n\n| setting | value |\n|---|---|\n{rows}\n"
