@@ -134,6 +134,7 @@ def _record_until_capped(rec: TabRecorder, session: Session, page: _Page) -> Non
             session.advance(now=k * 0.005)
         time.sleep(0.05)  # twice real time
         assert k < 20 * 1200, "no cap closed the recording"
+    until(lambda: rec.saved, what="the capped recording to be saved")  # closed after the swap
 
 
 def test_a_recording_closes_cleanly_at_its_size_cap_and_the_session_runs_on(tmp_path: Path):
