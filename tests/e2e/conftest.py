@@ -1,13 +1,7 @@
 """End-to-end fixtures: a real viser server and a real headless Chromium (helpers:
 `tests.support.browser`).
 
-Facts from the design (measured on this machine): Debian's /usr/bin/chromium
-driven by Playwright, software WebGL (swiftshader), a small 800x600 viewport,
-`?fixedDpr=0.5`, the environment map off. A page is ready when the server sees
-a client whose camera has `image_width > 0`, the nodes are in
-`window.__viserMutable.nodeRefFromName` and the canvas is opaque. A node's
-screen position comes from projecting its three.js object with
-`__viserMutable.camera`; a drag is page.mouse down / move / up on it.
+The facts this harness rests on are in `tests.support.browser`'s docstring.
 """
 
 from __future__ import annotations
@@ -23,7 +17,7 @@ from tests.support.chromium import CHROMIUM
 
 
 # Per module, not per session: a Playwright left running keeps its event loop on this
-# thread, and a later test that starts its own (tests/app/test_telemetry_serve.py)
+# thread, and a later test that starts its own (tests/e2e/test_telemetry_serve.py)
 # would fail with "using Playwright Sync API inside the asyncio loop".
 @pytest.fixture(scope="module")
 def playwright_instance():

@@ -166,5 +166,6 @@ def test_arm_panel_rejects_bad_values_and_applies_presets(browser, demo):
     wait_for(lambda: view(tab).device == "A", 15, "device A")
     assert tab.session.call(lambda w: w.hand.params) == arm_preset("stiff", "A", feedforward=False)
     wait_for(lambda: tab.page.arm_panel.gui_preset.value == "stiff", 5, "the selector")
-    assert not tab.page.gui_e_gain.visible  # the magnified e is for device B
+    # the magnified e is for device B (hidden by the page's next refresh, up to 1/30 s later)
+    wait_for(lambda: not tab.page.gui_e_gain.visible, 5, "the magnified e hidden on device A")
     assert tab.session.stats.error is None
