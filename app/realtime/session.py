@@ -36,14 +36,14 @@ from typing import Any, Generic, Protocol, TypeVar
 
 import numpy as np
 
-from scenes.sample import FIELDS, Sample
+from app.realtime.history import History
+from scenes.sample import Sample
 
 log = logging.getLogger(__name__)
 
 BATCH_PERIOD = 0.005  # wall time between batches, s
 MAX_CATCHUP = 0.1  # most sim time stepped in one batch before a re-sync, s
 HISTORY = 6.0  # sim time kept in the decimated history, s
-HISTORY_RATE = 200.0  # rows per second of sim time in the history, Hz
 LAG_WINDOW = 12000  # lag samples kept for percentiles (60 s at 200 Hz)
 RTF_WINDOW = 1.0  # wall time over which the real-time factor is averaged, s
 
@@ -124,7 +124,6 @@ class Session(Generic[W]):
         self._view = view or (lambda w: None)
         self._batch_period = batch_period
         self._max_catchup = max_catchup
-        self._history_s = history
         self._clock = clock
         self._sleep = sleep
 
@@ -148,7 +147,7 @@ class Session(Generic[W]):
         self._origin_wall: float | None = None
         self._origin_sim = 0.0
         self._origin_T = world.T
-        self._reset_history()
+        self._history = History(history, world.T)
 
     # ----------------------------------------------------------- lifecycle
 
@@ -211,7 +210,7 @@ class Session(Generic[W]):
         self._world = world
         self._last = None
         self._error = None
-        self._reset_history()
+        self._history.reset(world.T)
         self._origin_wall = None
 
     @property
@@ -248,12 +247,7 @@ class Session(Generic[W]):
     def snapshot(self) -> Snapshot:
         """A consistent copy of the latest state (lock held only to copy)."""
         with self._lock:
-            n = self._hist_n
-            if n < len(self._hist):
-                hist = self._hist[:n].copy()
-            else:
-                i = self._hist_i
-                hist = np.concatenate((self._hist[i:], self._hist[:i]))
+            hist = self._history.array()
             try:
                 view = self._view(self._world)
             except Exception as exc:  # a broken view must not break the session
@@ -348,7 +342,7 @@ class Session(Generic[W]):
             self._resync(now)
         if samples:
             self._last = samples[-1]
-            self._append_history(samples)
+            self._history.append(samples, world.T)
         self._rtf_marks.append((now, world.t))
         while len(self._rtf_marks) > 2 and now - self._rtf_marks[0][0] > RTF_WINDOW:
             self._rtf_marks.popleft()
@@ -377,38 +371,6 @@ class Session(Generic[W]):
             paused=self._paused,
             error=self._error,
         )
-
-    # ----------------------------------------------------------- history
-
-    def _reset_history(self) -> None:
-        T = self._hist_T = self._world.T
-        self._decim = max(1, round(1.0 / (HISTORY_RATE * T)))
-        rows = max(2, int(self._history_s / (T * self._decim)))
-        self._hist = np.full((rows, len(FIELDS)), np.nan)
-        self._hist_i = 0  # next row to write
-        self._hist_n = 0  # rows written, capped at len(hist)
-        self._decim_phase = 0
-
-    def _append_history(self, samples: list[Sample]) -> None:
-        if self._hist_T != self._world.T:
-            self._reset_history()
-        start = (-self._decim_phase) % self._decim
-        picked = samples[start :: self._decim]
-        self._decim_phase = (self._decim_phase + len(samples)) % self._decim
-        if not picked:
-            return
-        rows = np.asarray(picked, dtype=np.float64)
-        size = len(self._hist)
-        if len(rows) >= size:
-            rows = rows[-size:]
-        k = len(rows)
-        i = self._hist_i
-        first = min(k, size - i)
-        self._hist[i : i + first] = rows[:first]
-        if k > first:
-            self._hist[: k - first] = rows[first:]
-        self._hist_i = (i + k) % size
-        self._hist_n = min(size, self._hist_n + k)
 
     # ----------------------------------------------------------- the thread
 
