@@ -1,0 +1,1 @@
+"""The lab: the paper's experiments with virtual participants, sweeps, statistics, figures."""

@@ -1,0 +1,1 @@
+"""The viser demonstrator: the server, its tabs, the page and its panels."""
