@@ -2,14 +2,28 @@
 
 Contract 1: `PSMC`, `SaturatedPD`, `TorqueLimitedPSMC`, `NoGuidance` with
 `step`, `e`, `reset`; under them pure functions `step(params, state, ...)`.
+The table of laws (`controllers.laws`): `LAWS`, `get_law`, `load_law`,
+`law_fields`, each `Law` with one step signature for all.
 """
 
+from ._common import check_params, param
+from .laws import LAWS, Law, LawError, get_law, law_fields, law_params, load_law, register_law
 from .none import NoGuidance, NoGuidanceParams, none_step
 from .pd import PDParams, SaturatedPD, pd_step
 from .psmc import PSMC, ProxyState, PSMCParams, psmc_step
 from .torque_limited import TorqueLimitedParams, TorqueLimitedPSMC, torque_limited_step
 
 __all__ = [
+    "LAWS",
+    "Law",
+    "LawError",
+    "check_params",
+    "get_law",
+    "law_fields",
+    "law_params",
+    "load_law",
+    "param",
+    "register_law",
     "PSMC",
     "PDParams",
     "PSMCParams",

@@ -6,16 +6,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._common import check
+from ._common import check_params, param
 from .psmc import ProxyState
 
 
 @dataclass(frozen=True)
 class NoGuidanceParams:
-    T: float  # sample interval, s (> 0)
+    T: float = param("s", 1e-4, 1e-2, positive=True)  # sample interval (> 0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "T", check("T", self.T, "s", positive=True))
+        check_params(self)
 
 
 def none_step(

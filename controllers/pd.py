@@ -13,27 +13,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._common import as_xy, check_fields, clip_norm
+from ._common import as_xy, check_params, clip_norm, param
 from .psmc import ProxyState
 
 
 @dataclass(frozen=True)
 class PDParams:
-    K: float  # stiffness, N/m (> 0)
-    H: float  # time constant, s (>= 0); derivative gain is K H
-    F: float  # force limit, N (>= 0)
-    T: float  # sample interval, s (> 0)
+    K: float = param("N/m", 1e-3, 1e6, positive=True)  # stiffness (> 0)
+    H: float = param("s", 0.0, 10.0)  # time constant (>= 0); derivative gain is K H
+    F: float = param("N", 0.0, 100.0)  # force limit (>= 0)
+    T: float = param("s", 1e-4, 1e-2, positive=True)  # sample interval (> 0)
 
     def __post_init__(self) -> None:
-        check_fields(
-            self,
-            (
-                ("K", "N/m", True),
-                ("H", "s", False),
-                ("F", "N", False),
-                ("T", "s", True),
-            ),
-        )
+        check_params(self)
 
 
 def pd_step(

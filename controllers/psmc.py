@@ -20,28 +20,19 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._common import as_xy, check_fields, clip_norm
+from ._common import as_xy, check_params, clip_norm, param
 
 
 @dataclass(frozen=True)
 class PSMCParams:
-    K: float  # virtual coupling stiffness, N/m (> 0)
-    B: float  # virtual coupling damping, N s/m (>= 0)
-    H: float  # sliding-mode time constant, s (>= 0)
-    F: float  # force limit, N (>= 0)
-    T: float  # sample interval, s (> 0)
+    K: float = param("N/m", 1e-3, 1e6, positive=True)  # virtual coupling stiffness (> 0)
+    B: float = param("N s/m", 0.0, 1e5)  # virtual coupling damping (>= 0)
+    H: float = param("s", 0.0, 10.0)  # sliding-mode time constant (>= 0)
+    F: float = param("N", 0.0, 100.0)  # force limit (>= 0)
+    T: float = param("s", 1e-4, 1e-2, positive=True)  # sample interval (> 0)
 
     def __post_init__(self) -> None:
-        check_fields(
-            self,
-            (
-                ("K", "N/m", True),
-                ("B", "N s/m", False),
-                ("H", "s", False),
-                ("F", "N", False),
-                ("T", "s", True),
-            ),
-        )
+        check_params(self)
 
 
 class ProxyState(NamedTuple):

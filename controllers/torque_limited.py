@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._common import as_xy, check_fields
+from ._common import as_xy, check_params, param
 from .psmc import ProxyState, proxy_update, sliding_force
 
 # |det J| below this fraction of |J|_F^2 / 2 counts as singular (then J^-T
@@ -29,23 +29,14 @@ SINGULAR_RTOL = 1e-9
 
 @dataclass(frozen=True)
 class TorqueLimitedParams:
-    K: float  # virtual coupling stiffness, N/m (> 0)
-    B: float  # virtual coupling damping, N s/m (>= 0)
-    H: float  # sliding-mode time constant, s (>= 0)
-    F_tau: float  # joint torque limit, N m (>= 0), per joint
-    T: float  # sample interval, s (> 0)
+    K: float = param("N/m", 1e-3, 1e6, positive=True)  # virtual coupling stiffness (> 0)
+    B: float = param("N s/m", 0.0, 1e5)  # virtual coupling damping (>= 0)
+    H: float = param("s", 0.0, 10.0)  # sliding-mode time constant (>= 0)
+    F_tau: float = param("N m", 0.0, 100.0)  # joint torque limit, per joint (>= 0)
+    T: float = param("s", 1e-4, 1e-2, positive=True)  # sample interval (> 0)
 
     def __post_init__(self) -> None:
-        check_fields(
-            self,
-            (
-                ("K", "N/m", True),
-                ("B", "N s/m", False),
-                ("H", "s", False),
-                ("F_tau", "N m", False),
-                ("T", "s", True),
-            ),
-        )
+        check_params(self)
 
 
 def torque_limited_step(
