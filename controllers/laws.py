@@ -32,9 +32,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ._common import clip_norm
 from .none import NoGuidanceParams, none_step
 from .pd import PDParams, pd_step
-from .psmc import ProxyState, PSMCParams, psmc_step
+from .psmc import ProxyState, PSMCParams, proxy_update, sliding_force
 from .torque_limited import TorqueLimitedParams, torque_limited_step
 
 NAN = math.nan
@@ -266,8 +267,12 @@ def probe_params(law: Law):
 
 
 def _psmc(p, s, pdx, pdy, px, py, J):
-    s, fx, fy, sat = psmc_step(p, s, pdx, pdy, px, py)
-    return s, fx, fy, sat, NAN, NAN
+    # psmc_step's three lines, not a call to it: the world's hot path saves a frame
+    # (bit-identical to psmc_step; tests/controllers/test_laws_table.py checks it)
+    K, B, T = p.K, p.B, p.T
+    fsx, fsy = sliding_force(K, B, p.H, T, s, pdx, pdy, px, py)
+    fx, fy, sat = clip_norm(fsx, fsy, p.F)
+    return proxy_update(K, B, T, s, fx, fy, pdx, pdy, px, py), fx, fy, sat, NAN, NAN
 
 
 def _pd(p, s, pdx, pdy, px, py, J):

@@ -11,14 +11,17 @@ Mat2 = tuple[tuple[float, float], tuple[float, float]]
 class Device(Protocol):
     """A pymunk plant sampled every T seconds.
 
-    Cartesian devices (the point tool) take a robot force f at the tool and
-    return None from `jacobian`. Linkages take joint torques tau at their
-    actuators and return the 2x2 actuated-joint Jacobian (tool velocity =
-    J joint velocity) at the measured configuration.
+    Cartesian devices (the point tool) take a robot force f at the tool, have
+    no joints (`has_joints` False, `joints` 0) and return None from
+    `jacobian`. Linkages take joint torques tau at their actuators and return
+    the 2x2 actuated-joint Jacobian (tool velocity = J joint velocity) at the
+    measured configuration. Callers ask `has_joints`, never the name.
     """
 
     T: float  # sample interval, s
     name: str  # "A" (five-bar) or "B" (point tool)
+    has_joints: bool  # actuated joints: a Jacobian and joint torques tau
+    joints: int  # number of actuated joints (0 for a Cartesian device)
 
     def reset(self, p: Vec2) -> None:
         """Put the tool at rest at p (m)."""

@@ -42,6 +42,8 @@ class FiveBarDevice:
     """The `scenes.device.Device` for the five-bar linkage (device A)."""
 
     name = "A"
+    has_joints = True  # two actuated base joints: Jacobian and joint torques
+    joints = 2
 
     def __init__(
         self,

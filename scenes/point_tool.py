@@ -55,6 +55,8 @@ class PointTool:
     """A pymunk body pushed by robot force f and human force h (Device protocol)."""
 
     name = "B"
+    has_joints = False  # a Cartesian device: robot force at the tool, no Jacobian
+    joints = 0
 
     def __init__(self, config: PointToolConfig | None = None, *, fast: bool = True) -> None:
         self.config = c = config or PointToolConfig()

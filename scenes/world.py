@@ -4,7 +4,8 @@ Per sample k (t = k T):
     driver (optional scripted or virtual person) sets the arm's pointer (intention)
     task.update(t, p)  -> phase; at the start beep the guidance starts afresh
     p_d = task.desired(t), p = device.measured_position()
-    controller(p_d, p [, J]) -> f (and tau on a linkage)
+    law.step(params, state, p_d, p, J) -> f (and tau on a linkage); the law is
+    the setting's entry of `controllers.laws.LAWS`, J None without joints
     arm (scenes/arm.py, `world.hand`) -> grip force h, the hand moved by the
     tool's push-back; device applies f (or tau) + h and pymunk steps T
 and returns one immutable `Sample`. Everything is deterministic for a seed:
@@ -16,17 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from controllers import (
-    NoGuidanceParams,
-    PDParams,
-    ProxyState,
-    PSMCParams,
-    TorqueLimitedParams,
-    none_step,
-    pd_step,
-    psmc_step,
-    torque_limited_step,
-)
+from controllers.laws import Law, LawError, check_result, check_step, law_failure
 
 from .arm import PAGE_DEFAULT_ARM, Arm, arm_preset, arm_step
 from .device import Device
@@ -36,19 +27,20 @@ from .sample import Sample
 from .tasks import FreePlay, Positioning, Task, Tracking, TrialResult
 
 NAN = math.nan
+# Sample(...) without its generated Python __new__ (the same object, ~0.2 us less per step)
+_new_sample = tuple.__new__
+
+
+class _NonFinite(Exception):
+    """A law's step returned a NaN or infinite force (args: fx, fy)."""
+
+
 TASKS = ("free", "positioning", "tracking")
 
 
-def controller_for(setting: Setting):
-    """(law, params) of a setting; params validate the gains."""
-    c = setting
-    if c.controller == "psmc":
-        return psmc_step, PSMCParams(K=c.K, B=c.B, H=c.H, F=c.F, T=c.T)
-    if c.controller == "pd":
-        return pd_step, PDParams(K=c.K, H=c.H, F=c.F, T=c.T)
-    if c.controller == "tl_psmc":
-        return torque_limited_step, TorqueLimitedParams(K=c.K, B=c.B, H=c.H, F_tau=c.F_tau, T=c.T)
-    return none_step, NoGuidanceParams(T=c.T)
+def controller_for(setting: Setting) -> tuple[Law, object]:
+    """(law, params) of a setting, from the table; params validate the gains."""
+    return setting.law, setting.law_params()
 
 
 class World:
@@ -71,6 +63,9 @@ class World:
         self.k = 0
         self._t0 = 0.0
         self._k0 = 0
+        # why the world last left a law mid-run (it raised or returned NaN), or None
+        self.law_error: str | None = None
+        self._previous: Setting | None = None  # the setting to fall back on
         self.setting = setting
         self._apply_setting(setting)
         self.device.reset(task.home)
@@ -80,26 +75,54 @@ class World:
     def set_setting(self, setting: Setting) -> None:
         """Switch the guidance (validated first; on error nothing changes).
 
-        The proxy starts afresh (e = 0); a change of T re-bases the clock.
+        The law is probed at the tool's position first: if its step raises,
+        returns NaN or inf or breaks its limit, ValueError (`LawError`) says
+        why and the world stays on the previous law. The proxy starts afresh
+        (e = 0); a change of T re-bases the clock.
         """
-        self._check_device(setting)
-        controller_for(setting)  # raises before anything changes
+        checked = self._check(setting)  # raises before anything changes
+        previous = self.setting
         t = self.t
         self._t0, self._k0 = t, self.k
+        self._apply_setting(setting, checked)
+        self._previous = previous
+        self.law_error = None
+
+    def _check(self, setting: Setting) -> tuple[Law, object]:
+        """(law, params) of `setting` if it can run on this device; ValueError if not."""
+        law, params = controller_for(setting)
+        dev = self.device
+        if law.needs_jacobian and not dev.has_joints:
+            raise ValueError(
+                f"{law.label} needs a linkage device (one with joints, as device A); "
+                f"device {dev.name} has none"
+            )
+        J = dev.jacobian() if dev.has_joints else None
+        check_step(law, params, J, p=dev.measured_position())
+        return law, params
+
+    def _apply_setting(self, setting: Setting, checked: tuple | None = None) -> None:
+        law, params = checked or self._check(setting)
         self.setting = setting
-        self._apply_setting(setting)
-
-    def _check_device(self, setting: Setting) -> None:
-        if setting.controller == "tl_psmc" and self.device.jacobian() is None:
-            raise ValueError("torque-limited PSMC needs a linkage device (device A)")
-
-    def _apply_setting(self, setting: Setting) -> None:
-        self._check_device(setting)
-        self._law, self._params = controller_for(setting)
-        self._tl = setting.controller == "tl_psmc"
-        self._linkage = self.device.jacobian() is not None
+        self._law, self._params, self._step = law, params, law.step
+        self._joints = self.device.has_joints
         self.device.T = self._T = setting.T
-        self.state = ProxyState()
+        self.state = law.initial_state()
+
+    def _fall_back(self, error: LawError, t: float) -> None:
+        """Leave a law that failed mid-run for the previous setting (or no guidance)."""
+        failed = self.setting
+        for s in (self._previous, failed.with_(name="none", controller="none")):
+            if s is None or s.controller == failed.controller:
+                continue
+            try:
+                self._t0, self._k0 = t, self.k
+                self._apply_setting(s)
+                break
+            except ValueError:
+                continue
+        self._previous = None
+        self.law_error = f"{error} at t = {t:.4f} s; back on {self.setting.name}"
 
     @property
     def T(self) -> float:
@@ -123,7 +146,7 @@ class World:
         self.task.abort()
         self.device.reset(self.task.home)
         self.hand.reset(self.task.home)
-        self.state = ProxyState()
+        self.state = self._law.initial_state()
 
     # -- the step -----------------------------------------------------------
     def step(self) -> Sample:
@@ -133,45 +156,73 @@ class World:
             self.driver(self)
         px, py = dev.measured_position()
         if task.update(t, (px, py)) == "start":
-            self.state = ProxyState()  # guidance turns on at the start beep
+            self.state = self._law.initial_state()  # guidance turns on at the start beep
         pdx, pdy = task.desired(t)
-        tau = None
-        if self._tl:
-            J = dev.jacobian()
-            self.state, fx, fy, sat, t1, t2 = self._law(
-                self._params, self.state, pdx, pdy, px, py, J
-            )
+        J = dev.jacobian() if self._joints else None
+        try:
+            out = self._step(self._params, self.state, pdx, pdy, px, py, J)
+            state, fx, fy, sat, t1, t2 = out
+            if fx - fx or fy - fy:  # NaN or inf
+                raise _NonFinite(fx, fy)
+        except Exception as exc:
+            state, fx, fy, sat, t1, t2 = self._recover(exc, t, pdx, pdy, px, py, J)
+        self.state = state
+        if J is None:
+            tau = None
+        elif t1 == t1:  # the law's own joint torques
             tau = (t1, t2)
         else:
-            self.state, fx, fy, sat = self._law(self._params, self.state, pdx, pdy, px, py)
-            if self._linkage:
-                (a, b), (c, d) = dev.jacobian()
-                tau = (a * fx + c * fy, b * fx + d * fy)  # tau = J^T f
+            (a, b), (c, d) = J
+            tau = (a * fx + c * fy, b * fx + d * fy)  # tau = J^T f
         tx, ty = dev.position()
         vx, vy = dev.velocity()
         hand.state, hx, hy = arm_step(hand.params, hand.state, self._T, tx, ty, vx, vy)
         dev.step(fx, fy, hx, hy, tau)
         self.k += 1
-        s = self.state
+        s = state
         t1, t2 = tau if tau is not None else (NAN, NAN)
-        return Sample(
-            t,
-            px,
-            py,
-            pdx,
-            pdy,
-            px + s.ex,
-            py + s.ey,
-            s.ex,
-            s.ey,
-            fx,
-            fy,
-            hx,
-            hy,
-            t1,
-            t2,
-            1.0 if sat else 0.0,
+        return _new_sample(
+            Sample,
+            (
+                t,
+                px,
+                py,
+                pdx,
+                pdy,
+                px + s.ex,
+                py + s.ey,
+                s.ex,
+                s.ey,
+                fx,
+                fy,
+                hx,
+                hy,
+                t1,
+                t2,
+                1.0 if sat else 0.0,
+            ),
         )
+
+    def _recover(self, exc: Exception, t: float, pdx, pdy, px, py, J) -> tuple:
+        """The failed step's output from the setting `_fall_back` chooses."""
+        why: list[str] = []
+        for _ in range(2):  # the previous setting, then no guidance (which cannot fail)
+            law = self._law
+            if isinstance(exc, _NonFinite):
+                fx, fy = exc.args
+                err = law_failure(law, f"step returned a non-finite force f = ({fx!r}, {fy!r}) N")
+            else:
+                err = exc if isinstance(exc, LawError) else law_failure(law, exc)
+            self._fall_back(err, t)
+            why.append(self.law_error)
+            self.law_error = "; then ".join(why)
+            try:
+                out = self._step(self._params, self.state, pdx, pdy, px, py, J)
+                check_result(self._law, self._params, out, J)
+                return out
+            except Exception as again:
+                exc = again
+        raise exc
 
     def run(self, n: int) -> list[Sample]:
         step = self.step
