@@ -6,7 +6,7 @@ The table of laws (`controllers.laws`): `LAWS`, `get_law`, `load_law`,
 `law_fields`, each `Law` with one step signature for all.
 """
 
-from ._common import check_params, param
+from ._common import check_params, clip_norm, param
 from .laws import LAWS, Law, LawError, get_law, law_fields, law_params, load_law, register_law
 from .none import NoGuidance, NoGuidanceParams, none_step
 from .pd import PDParams, SaturatedPD, pd_step
@@ -18,6 +18,7 @@ __all__ = [
     "Law",
     "LawError",
     "check_params",
+    "clip_norm",
     "get_law",
     "law_fields",
     "law_params",
