@@ -7,7 +7,17 @@ The table of laws (`controllers.laws`): `LAWS`, `get_law`, `load_law`,
 """
 
 from ._common import check_params, clip_norm, param
-from .laws import LAWS, Law, LawError, get_law, law_fields, law_params, load_law, register_law
+from .laws import (
+    LAWS,
+    Law,
+    LawError,
+    get_law,
+    law_fields,
+    law_params,
+    load_law,
+    load_laws,
+    register_law,
+)
 from .none import NoGuidance, NoGuidanceParams, none_step
 from .pd import PDParams, SaturatedPD, pd_step
 from .psmc import PSMC, ProxyState, PSMCParams, psmc_step
@@ -23,6 +33,7 @@ __all__ = [
     "law_fields",
     "law_params",
     "load_law",
+    "load_laws",
     "param",
     "register_law",
     "PSMC",

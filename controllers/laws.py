@@ -106,6 +106,7 @@ def unregister_law(name: str) -> None:
     if name in BUILTIN:
         raise ValueError(f"{name!r} is a built-in law and stays")
     LAWS.pop(name, None)
+    PLUGIN_SPECS.pop(name, None)
 
 
 def law_fields(law: Law) -> list[tuple[str, str, float, float]]:
@@ -298,6 +299,9 @@ TL_PSMC_LAW = Law(
 NONE_LAW = Law("none", "none", NoGuidanceParams, _none, None)
 BUILTIN = ("psmc", "pd", "tl_psmc", "none")  # the paper's laws, in menu order
 LAWS: dict[str, Law] = {law.name: law for law in (PSMC_LAW, PD_LAW, TL_PSMC_LAW, NONE_LAW)}
+# name -> the spec `load_law` loaded it from (file paths made absolute): what another
+# process (an experiment's workers) passes to `load_laws` to have the same table.
+PLUGIN_SPECS: dict[str, str] = {}
 
 
 # ----------------------------------------------------------------- plug-ins
@@ -336,7 +340,16 @@ def load_law(spec: str) -> Law:
     check_step(law, params, PROBE_J if law.needs_jacobian else None)
     if not law.needs_jacobian:
         check_step(law, params, PROBE_J)
-    return register_law(law)
+    register_law(law)
+    is_file = where.endswith(".py") or "/" in where
+    PLUGIN_SPECS[law.name] = f"{Path(where).resolve()}:{attr}" if is_file else spec
+    return law
+
+
+def load_laws(specs) -> list[Law]:
+    """`load_law` each spec not loaded yet (by its spec); e.g. in a worker process."""
+    have = {s: LAWS[n] for n, s in PLUGIN_SPECS.items() if n in LAWS}
+    return [have[s] if s in have else load_law(s) for s in specs]
 
 
 def _import(name: str):

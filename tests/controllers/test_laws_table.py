@@ -25,7 +25,14 @@ from controllers import (
     psmc_step,
     torque_limited_step,
 )
-from controllers.laws import BUILTIN, STANDARD_PARAMS, check_step, unregister_law
+from controllers.laws import (
+    BUILTIN,
+    PLUGIN_SPECS,
+    STANDARD_PARAMS,
+    check_step,
+    load_laws,
+    unregister_law,
+)
 
 pos = st.floats(-0.5, 0.5, allow_nan=False)
 path = st.lists(st.tuples(pos, pos, pos, pos), min_size=1, max_size=30)
@@ -162,6 +169,11 @@ def test_load_law_from_a_file_registers_it(tmp_path, clean_laws):
     assert isinstance(law, Law) and LAWS["gainy"] is law
     assert law_fields(law)[-1] == ("gain", "1", -2.0, 2.0)
     assert law.params(gain=-1.5).gain == -1.5  # a signed parameter may be negative
+    assert dict(PLUGIN_SPECS) == {"gainy": f"{f.resolve()}:LAW"}
+    assert load_laws([PLUGIN_SPECS["gainy"]]) == [law]  # already there: not imported again
+    unregister_law("gainy")
+    (again,) = load_laws([f"{f.resolve()}:LAW"])  # as a worker process would
+    assert LAWS["gainy"] is again and again.name == "gainy"
     with pytest.raises(ValueError, match="gain must be a finite number 1"):
         law.params(gain=math.inf)
 
