@@ -44,7 +44,12 @@ def controller_for(setting: Setting) -> tuple[Law, object]:
 
 
 class World:
-    """One owner of one pymunk space. `step()` returns the next `Sample`."""
+    """One owner of one pymunk space. `step()` returns the next `Sample`.
+
+    If the law's step raises or returns NaN or inf mid-run, that step and the
+    following run on the previous setting (no guidance if there is none) and
+    `law_error` says why; `set_setting` clears it.
+    """
 
     def __init__(
         self,
@@ -122,7 +127,8 @@ class World:
             except ValueError:
                 continue
         self._previous = None
-        self.law_error = f"{error} at t = {t:.4f} s; back on {self.setting.name}"
+        s = self.setting
+        self.law_error = f"{error} (at t = {t:.4f} s); back on {s.name} ({s.law.label})"
 
     @property
     def T(self) -> float:
