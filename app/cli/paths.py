@@ -40,3 +40,25 @@ def recordings_dir(text: str) -> str:
     if not os.access(parent, os.W_OK | os.X_OK):
         raise argparse.ArgumentTypeError(f"cannot create {text!r}: {str(parent)!r} is not writable")
     return str(path)
+
+
+def add_law_arg(p: argparse.ArgumentParser) -> None:
+    """--law SPEC (repeatable): a guidance law of your own, `pkg.module:LAW` or
+    `path/to/file.py:LAW` (see examples/spring_law.py)."""
+    p.add_argument(
+        "--law",
+        action="append",
+        default=[],
+        metavar="SPEC",
+        help="load a law of your own, pkg.module:LAW or path/file.py:LAW (repeatable); "
+        "it joins the table of laws under its name",
+    )
+
+
+def load_law_args(args) -> list[str]:
+    """Load every `--law` (before anything starts); returns their names.
+
+    A bad spec raises ValueError with the reason (the CLI prints it, exit 2)."""
+    from controllers import load_law
+
+    return [load_law(spec).name for spec in getattr(args, "law", None) or ()]
