@@ -2,7 +2,7 @@
 
 haptic-guide experiment I|II|III|IV|all [--participants N] [--seed S] --out DIR
     [--workers N | --scheduler ADDRESS] [--record N] [--no-practice] [--timeout S]
-    [--arm drawn|relaxed|normal|stiff|rigid] [--feedforward on|off] [--quiet]
+    [--arm drawn|relaxed|normal|stiff|rigid] [--feedforward on|off] [--law SPEC] [--quiet]
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ import math
 import sys
 from pathlib import Path
 
+from app.cli.paths import add_law_arg, load_law_args
 from app.lab.experiment import EXPERIMENT_TIMEOUT_S, NAMES, device_unavailable, run_experiments
 from app.lab.outputs import report, write_outputs
 from app.lab.progress import progress_bar
@@ -43,6 +44,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--no-practice", action="store_true", help="skip the practice trials")
     p.add_argument("--timeout", type=float, default=EXPERIMENT_TIMEOUT_S, help="trial timeout, s")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no tables")
+    add_law_arg(p)  # each one more setting, compared with C2 and C0
     add_arm_args(p)
     return p
 
@@ -79,6 +81,7 @@ def run(args) -> int:
         raise ValueError(f"--record must be >= 0, got {args.record}")
     if not (args.timeout > 0 and math.isfinite(args.timeout)):
         raise ValueError(f"--timeout must be > 0 s, got {args.timeout}")
+    laws = load_law_args(args)
     out = Path(args.out)
     status = 0
     ready = []
@@ -103,6 +106,7 @@ def run(args) -> int:
         record=args.record,
         progress=None if args.quiet else progress_bar("experiment " + ", ".join(ready)),
         arm_choice=arm_choice_of(args),
+        laws=laws,
     )
     for name, result in results.items():
         folder = out / name if args.experiment == "all" else out

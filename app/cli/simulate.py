@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from app.cli.paths import rrd_output
+from app.cli.paths import add_law_arg, load_law_args, rrd_output
 from app.lab.simulate import run_trials, scripted_world
 from scenes.arm import ARM_PRESETS, DEFAULT_FEEDFORWARD, PAGE_DEFAULT_ARM
 from scenes.presets import EXPERIMENTS, SETTING_NAMES
@@ -33,15 +33,19 @@ def add_parser(sub) -> argparse.ArgumentParser:
         default="on" if DEFAULT_FEEDFORWARD else "off",
         help="the arm's internal model that cancels its own dynamics",
     )
+    add_law_arg(p)  # the last one given guides, with the setting's values of its parameters
     return p
 
 
 def run(args) -> int:
     if args.trials < 1:
         raise ValueError(f"--trials must be >= 1, got {args.trials}")
+    laws = load_law_args(args)
     world = scripted_world(
         args.experiment, args.setting, args.seed, args.arm, args.feedforward == "on"
     )
+    if laws:
+        world.set_setting(world.setting.with_(controller=laws[-1], name=laws[-1]))
     arm = world.hand.params
     recorder = _recorder(args, world)
     print(f"experiment {args.experiment}, setting {args.setting}: {world.setting.as_dict()}")

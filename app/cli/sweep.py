@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 
 from app.cli.experiment import add_arm_args, arm_choice_of
+from app.cli.paths import add_law_arg, load_law_args
 from app.lab.progress import progress_bar
 from app.lab.sweep import (
     PAIRS,
@@ -60,13 +61,16 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument("--quiet", action="store_true")
     add_arm_args(p)
+    add_law_arg(p)  # the last one given is swept instead of PSMC (it needs an H)
     return p
 
 
 def run(args) -> int:
     Hs = H_values(args.H_min, args.H_max, args.points)
     choice = arm_choice_of(args, grip=args.grip)
-    kw = {"workers": args.workers, "scheduler": args.scheduler, "arm_choice": choice}
+    laws = load_law_args(args)
+    law = laws[-1] if laws else None
+    kw = {"workers": args.workers, "scheduler": args.scheduler, "arm_choice": choice, "law": law}
     meta = {
         "device": args.device,
         "participants": args.participants,
@@ -74,6 +78,7 @@ def run(args) -> int:
         "grip": args.grip,
         "arm": choice["arm"],
         "feedforward": choice["feedforward"],
+        "law": law or "psmc",
     }
     levels = map_levels(args.map_arms) if args.map else None
     rows = run_sweep(

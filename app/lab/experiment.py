@@ -58,14 +58,17 @@ def device_unavailable(name: str) -> str | None:
     return None
 
 
-def trial_plan(name: str, seed: int, index: int, practice: bool = True) -> list[tuple]:
-    """(block, setting, target) of participant `index`: practice, then measured trials."""
+def trial_plan(
+    name: str, seed: int, index: int, practice: bool = True, laws: Sequence[str] = ()
+) -> list[tuple]:
+    """(block, setting, target) of participant `index`: practice, then measured trials
+    (every setting of the paper's comparisons, then each plug-in law in `laws`)."""
     import numpy as np
 
     from scenes.presets import COMPARISONS, get_experiment
 
     exp = get_experiment(name)
-    settings = sorted({s for pair in COMPARISONS for s in pair})
+    settings = sorted({s for pair in COMPARISONS for s in pair}) + list(laws)
     targets = range(len(exp.geometry.targets)) if exp.task == "positioning" else (None,)
     combos = [(s, t) for s in settings for t in targets]
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), int(index), 1]))
@@ -73,6 +76,19 @@ def trial_plan(name: str, seed: int, index: int, practice: bool = True) -> list[
     for block in ("practice", "main") if practice else ("main",):
         plan += [(block, *combos[i]) for i in rng.permutation(len(combos))]
     return plan
+
+
+def law_settings(name: str, laws: Sequence[str] = ()) -> dict | None:
+    """Experiment `name`'s table plus one setting per law in `laws` (C2's values for the
+    parameters of the same name); None when there are no laws (the table as it is)."""
+    from scenes.presets import get_experiment
+
+    if not laws:
+        return None
+    table = dict(get_experiment(name).settings)
+    for law in laws:
+        table[law] = table["C2"].with_(controller=law, name=law)
+    return table
 
 
 def overshoot(samples, home, target) -> float:
@@ -119,6 +135,7 @@ def run_participant(
     settings: dict | None = None,
     plan: Sequence[tuple] | None = None,
     arm_choice: dict | None = None,
+    law_specs: Sequence[str] = (),
 ) -> dict:
     """Every trial of one participant. Returns plain data (picklable):
     rows (dicts with CSV_FIELDS), params, timeouts, sim_time (s), wall and cpu (s), and,
@@ -126,13 +143,16 @@ def run_participant(
 
     `settings` maps setting names to `Setting`s (default: the experiment's table);
     `plan` is a list of (block, setting name, target) (default: `trial_plan`);
-    `arm_choice` (feedforward, arm, grip) as for `VirtualParticipant` (default: the model's).
+    `arm_choice` (feedforward, arm, grip) as for `VirtualParticipant` (default: the model's);
+    `law_specs`: plug-in laws to load first (a worker process starts without them).
     """
+    from controllers import load_laws
     from scenes.presets import get_experiment
     from scenes.sample import samples_to_array
     from scenes.scripted import run_trial
 
     t_wall, t_cpu = time.perf_counter(), time.process_time()
+    load_laws(law_specs)
     exp = get_experiment(name)
     table = settings or exp.settings
     plan = list(plan) if plan is not None else trial_plan(name, seed, index, practice)
@@ -188,6 +208,7 @@ def run_experiment(
     record: int = 0,
     progress: Callable[[int, int], None] | None = None,
     arm_choice: dict | None = None,
+    laws: Sequence[str] = (),
 ) -> dict:
     """Run a whole cohort; returns summary (Contract 4), rows, per-participant info."""
     return run_experiments(
@@ -201,6 +222,7 @@ def run_experiment(
         record=record,
         progress=progress,
         arm_choice=arm_choice,
+        laws=laws,
     )[name]
 
 
@@ -216,12 +238,22 @@ def run_experiments(
     record: int = 0,
     progress: Callable[[int, int], None] | None = None,
     arm_choice: dict | None = None,
+    laws: Sequence[str] = (),
 ) -> dict[str, dict]:
     """Run the cohorts of several experiments as one set of jobs (one per participant,
     in the order of `names`); returns name -> the result of `run_experiment`.
-    `wall_s` in each result is the wall time of the whole set."""
-    from app.lab.stats import summarize
+    `wall_s` in each result is the wall time of the whole set.
+
+    `laws`: names of registered plug-in laws, each run as one more setting (named
+    after the law, its parameters taken from the experiment's C2 where the names
+    match) in every participant's plan and compared with C2 and C0.
+    """
+    from app.lab.stats import SETTINGS, summarize
+    from controllers.laws import PLUGIN_SPECS
     from scenes.presets import COMPARISONS, get_experiment
+
+    specs = tuple(PLUGIN_SPECS[law] for law in laws if law in PLUGIN_SPECS)
+    comparisons = (*COMPARISONS, *((law, b) for law in laws for b in ("C2", "C0")))
 
     sizes = {}
     for name in names:
@@ -230,11 +262,14 @@ def run_experiments(
             raise ValueError(f"participants must be >= 1, got {n}")
         sizes[name] = n
     t0 = time.perf_counter()
-    jobs = [
-        (name, i, seed, practice, timeout, i < record, None, None, arm_choice)
-        for name in names
-        for i in range(sizes[name])
-    ]
+    jobs = []
+    for name in names:
+        table = law_settings(name, laws)
+        for i in range(sizes[name]):
+            plan = trial_plan(name, seed, i, practice, laws) if laws else None
+            jobs.append(
+                (name, i, seed, practice, timeout, i < record, table, plan, arm_choice, specs)
+            )
     done = map_jobs(run_participant, jobs, workers=workers, scheduler=scheduler, progress=progress)
     wall = time.perf_counter() - t0
     out = {}
@@ -244,7 +279,7 @@ def run_experiments(
         n = sizes[name]
         rows = [r for res in results for r in res["rows"]]
         main = [r for r in rows if r["block"] == "main"]
-        summary = summarize(name, exp.task, main, n, seed, COMPARISONS)
+        summary = summarize(name, exp.task, main, n, seed, comparisons, (*SETTINGS, *laws))
         sim = sum(res["sim_time"] for res in results)
         out[name] = {
             "summary": summary,
@@ -268,6 +303,7 @@ def run_experiments(
                 "executor": "dask" if scheduler is not None else f"processes:{workers or 'auto'}",
                 "params": [res["params"] for res in results],
                 "arm": arm_choice or {},
+                "laws": {law: PLUGIN_SPECS.get(law, law) for law in laws},
             },
         }
     return out

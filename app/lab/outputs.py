@@ -57,7 +57,9 @@ def write_recordings(folder: Path, result: dict) -> list[Path]:
         path = folder / f"trials_p{p['participant']:02d}.rrd"
         first = exp.settings[p["recorded"][0][0]]
         with Telemetry(
-            record=path, settings=_settings(exp, first), has_tau=exp.device == "A"
+            record=path,
+            settings=_settings(exp, first),
+            has_tau=None,  # the samples tell
         ) as tel:
             for k, (setting, t_start, t_end, metrics, array) in enumerate(p["recorded"]):
                 if k:

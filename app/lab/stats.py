@@ -115,11 +115,13 @@ def summarize(
     participants: int,
     seed: int,
     comparisons: Sequence[tuple[str, str]],
+    names: Sequence[str] = SETTINGS,
 ) -> dict:
-    """`summary.json` of Contract 4 from the measured (not practice) trial rows."""
+    """`summary.json` of Contract 4 from the measured (not practice) trial rows
+    (`names`: the settings to summarize, C0-C5 and any plug-in laws)."""
     measures = MEASURES[task]
     settings = {}
-    for name in SETTINGS:
+    for name in names:
         sel = [r for r in rows if r["setting"] == name]
         entry: dict[str, float | int | None] = {
             "n": sum(1 for r in sel if all(r[m] is not None for m in measures))

@@ -49,10 +49,16 @@ def H_values(H_min: float, H_max: float, points: int) -> list[float]:
     return [H_min * math.exp(r * i) for i in range(points)]
 
 
-def _settings(experiment: str, Hs: list[float]) -> dict:
+def _settings(experiment: str, Hs: list[float], law: str | None = None) -> dict:
+    """The swept settings: the experiment's C2 (or C2 under plug-in `law`) at each H."""
+    from controllers import get_law, law_fields
     from scenes.presets import get_experiment
 
     base = get_experiment(experiment).settings["C2"]
+    if law is not None:
+        if "H" not in {name for name, *_ in law_fields(get_law(law))}:
+            raise ValueError(f"law {law!r} has no parameter H to sweep")
+        base = base.with_(controller=law)
     return {f"H={h:.4g}": base.with_(H=h, name=f"H={h:.4g}") for h in Hs}
 
 
@@ -68,15 +74,17 @@ def _plan(experiment: str, names: list[str], seed: int, index: int, stream: int)
     return [("main", *combos[i]) for i in rng.permutation(len(combos))]
 
 
-def _jobs(experiments, Hs, participants, seed, arm_choice) -> list[tuple]:
+def _jobs(experiments, Hs, participants, seed, arm_choice, law=None) -> list[tuple]:
+    from controllers.laws import PLUGIN_SPECS
+
+    specs = (PLUGIN_SPECS[law],) if law in PLUGIN_SPECS else ()
     jobs = []
     for name, stream in experiments:
-        settings = _settings(name, Hs)
+        settings = _settings(name, Hs, law)
         for i in range(participants):
             plan = _plan(name, list(settings), seed, i, stream)
-            jobs.append(
-                (name, i, seed, False, EXPERIMENT_TIMEOUT_S, False, settings, plan, arm_choice)
-            )
+            timeout = EXPERIMENT_TIMEOUT_S
+            jobs.append((name, i, seed, False, timeout, False, settings, plan, arm_choice, specs))
     return jobs
 
 
@@ -123,16 +131,18 @@ def run_sweep(
     scheduler=None,
     progress=None,
     arm_choice: dict | None = None,
+    law: str | None = None,
 ) -> list[dict]:
     """One row per H: H_s, overshoot_mm, T_s, D_m, L (means) with _sd and counts.
 
     `arm_choice`: the participants' arm (feedforward, arm, grip, cocontraction), as for
-    `scenes.participant.VirtualParticipant` (default: each one's own, the default model).
+    `scenes.participant.VirtualParticipant` (default: each one's own, the default model);
+    `law`: a registered plug-in law with a parameter H to sweep instead of PSMC.
     """
     choice = _check(participants, arm_choice)
     Hs = Hs or H_values(0.005, 1.0, 9)
     pos, trk = PAIRS[device]
-    jobs = _jobs(((pos, 2), (trk, 3)), Hs, participants, seed, choice)
+    jobs = _jobs(((pos, 2), (trk, 3)), Hs, participants, seed, choice, law)
     results = map_jobs(
         run_participant, jobs, workers=workers, scheduler=scheduler, progress=progress
     )
@@ -163,6 +173,7 @@ def run_map(
     scheduler=None,
     progress=None,
     arm_choice: dict | None = None,
+    law: str | None = None,
 ) -> list[dict]:
     """The map: one row per (arm level, H) of positioning trials, with k_a, b_a and the
     damping ratio at the default mass, and overshoot_mm, T_s, D_m (means, sds)."""
@@ -175,7 +186,7 @@ def run_map(
     pos = PAIRS[device][0]
     jobs = []
     for c in levels:
-        jobs += _jobs(((pos, 2),), Hs, participants, seed, {**choice, "cocontraction": c})
+        jobs += _jobs(((pos, 2),), Hs, participants, seed, {**choice, "cocontraction": c}, law)
     results = map_jobs(
         run_participant, jobs, workers=workers, scheduler=scheduler, progress=progress
     )

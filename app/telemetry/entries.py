@@ -9,12 +9,15 @@ import numpy as np
 
 
 def infer_has_tau(settings: Mapping[str, object]) -> bool | None:
-    """Linkage devices (device "A", torque-limited PSMC) log joint torques."""
-    if settings.get("controller") == "tl_psmc" or settings.get("device") == "A":
+    """Whether joint torques are logged: yes under a law that needs joints, and as the
+    settings' `joints` say; None when unknown (then the first samples tell)."""
+    from controllers import LAWS
+
+    law = LAWS.get(str(settings.get("controller")))
+    if law is not None and law.needs_jacobian:
         return True
-    if settings.get("device") == "B":
-        return False
-    return None
+    joints = settings.get("joints")
+    return None if joints is None else bool(joints)
 
 
 def any_values(values: Mapping[str, object]) -> dict[str, object]:

@@ -34,9 +34,12 @@ def settings_of(world: object, scene: str = "") -> dict[str, object]:
         "setting": d.pop("name"),
         "controller": d.pop("controller"),
     }
-    limit = "F_tau" if out["controller"] == "tl_psmc" else "F"
+    limit = setting.law.limit or "F"
     for key in ("K", "B", "H", limit, "T"):
         out[key] = float(d[key])
+    for key, value in setting.extra:  # a plug-in law's own parameters
+        out[key] = float(value)
+    out["joints"] = int(world.device.joints)
     out["task"] = getattr(world.task, "kind", "")
     out["scene"] = scene
     return out
@@ -48,8 +51,8 @@ def recorder_for_world(
     """A Telemetry for a world's session (its settings logged), recording to path.
 
     Keyword arguments go to `Telemetry` (live=..., flush_interval_s=...)."""
-    device = world.device.name
-    return Telemetry(record=path, settings=settings_of(world, scene), has_tau=device == "A", **kw)
+    has_tau = world.device.has_joints
+    return Telemetry(record=path, settings=settings_of(world, scene), has_tau=has_tau, **kw)
 
 
 class WorldFeed:
@@ -117,9 +120,9 @@ def record_session(
     """Start recording a (running) `app.realtime.session.Session` to path now, e.g. from a
     Record toggle; returns `stop()`, which detaches, closes the file and returns
     its path. Keyword arguments go to `Telemetry` (live=..., plots=...)."""
-    settings, device = session.call(lambda w: (settings_of(w, scene), w.device.name))
+    settings, joints = session.call(lambda w: (settings_of(w, scene), w.device.has_joints))
     kw.setdefault("flush_interval_s", 0.15)
-    tel = Telemetry(record=path, settings=settings, has_tau=device == "A", **kw)
+    tel = Telemetry(record=path, settings=settings, has_tau=joints, **kw)
     feed = WorldFeed(tel, lambda: session.world, scene=scene)
     session.add_listener(feed)
 

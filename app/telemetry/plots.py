@@ -82,8 +82,11 @@ def limits_of(settings: Mapping[str, object]) -> tuple[float, ...]:
         return x if math.isfinite(x) and x > 0 else math.nan
 
     F, K, F_tau = num("F"), num("K"), num("F_tau")
-    if settings.get("controller") in ("tl_psmc", "none"):
-        F = math.nan  # the torque-limited law limits joint torques, not the force
+    from controllers import LAWS
+
+    law = LAWS.get(str(settings.get("controller")))
+    if law is not None and law.limit != "F":
+        F = math.nan  # a law that limits joint torques (or nothing) has no force limit
     return F, -F, F / K, -F / K, F_tau, -F_tau
 
 

@@ -83,3 +83,32 @@ def test_simulate_arm_flags_change_the_reach_and_bad_ones_are_refused():
     assert out["relaxed"] > out["rigid"] > 0.099  # the soft arm without internal model overshoots
     r = _run("simulate", "--arm", "floppy")
     assert r.returncode == 2 and "invalid choice: 'floppy'" in r.stderr
+
+
+def test_a_plug_in_law_runs_in_simulate_experiment_and_sweep(tmp_path):
+    """--law SPEC: the student's spring (examples/spring_law.py) in every headless command."""
+    law = "examples/spring_law.py:LAW"
+    r = _run("simulate", "--law", law, "--target", "0")
+    assert r.returncode == 0, r.stderr
+    assert "'controller': 'spring'" in r.stdout and "trial 1 target 0: T = " in r.stdout
+    out = tmp_path / "exp"
+    args = ["III", "--participants", "2", "--no-practice", "--record", "0", "--workers", "2"]
+    r = _run("experiment", *args, "--quiet", "--law", law, "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["settings"]["spring"]["n"] == 6  # 2 participants x 3 targets, in workers
+    tests = {(t["a"], t["b"], t["measure"]) for t in summary["tests"]}
+    assert {("spring", "C2", "T"), ("spring", "C0", "D")} <= tests
+    run = json.loads((out / "run.json").read_text())
+    assert run["laws"]["spring"].endswith("spring_law.py:LAW")
+    r = _run("sweep", "--law", law, "--participants", "1", "--out", str(tmp_path / "sw"))
+    assert r.returncode == 2 and "law 'spring' has no parameter H to sweep" in r.stderr
+
+
+def test_a_bad_law_is_refused_before_anything_starts(tmp_path):
+    for cmd in (["simulate"], ["experiment", "III", "--out", str(tmp_path / "x")]):
+        r = _run(*cmd, "--law", "no_such_module:LAW")
+        assert r.returncode == 2 and "no module named 'no_such_module'" in r.stderr
+        r = _run(*cmd, "--law", "examples/spring_law.py:NOPE")
+        assert r.returncode == 2 and "NOPE" in r.stderr
+    assert not (tmp_path / "x").exists()

@@ -203,3 +203,22 @@ def test_record_session_starts_and_stops_mid_session(tmp_path: Path) -> None:
     assert rows["session"][0]["setting"] == ["C2"]
     assert "session/changes" not in rows
     assert recording_path(tmp_path / "recordings", "tab1") != path  # never overwrites
+
+
+def test_settings_and_limits_come_from_the_law_table_not_from_names():
+    from app.telemetry.entries import infer_has_tau
+    from app.telemetry.plots import limits_of
+    from controllers import load_law
+
+    load_law("examples/spring_law.py:LAW")
+    b = make_world("III", "C2")
+    b.set_setting(b.setting.with_(controller="spring", name="spring"))
+    s = settings_of(b)
+    assert s["controller"] == "spring" and s["F"] == 1.0 and s["joints"] == 0
+    assert limits_of(s)[:2] == (1.0, -1.0)  # the spring limits |f| to F
+    assert infer_has_tau(s) is False
+    a = make_world("I", "C2")
+    sa = settings_of(a)
+    assert sa["joints"] == 2 and "F_tau" in sa and infer_has_tau(sa) is True
+    assert np.isnan(limits_of(sa)[0])  # the torque-limited law has no force limit
+    assert infer_has_tau({"controller": "psmc"}) is None  # unknown device: the samples tell
