@@ -196,34 +196,10 @@ def run_participant(
     }
 
 
-def run_experiment(
-    name: str,
-    participants: int | None = None,
-    seed: int = 0,
-    *,
-    practice: bool = True,
-    timeout: float = EXPERIMENT_TIMEOUT_S,
-    workers: int | None = None,
-    scheduler=None,
-    record: int = 0,
-    progress: Callable[[int, int], None] | None = None,
-    arm_choice: dict | None = None,
-    laws: Sequence[str] = (),
-) -> dict:
-    """Run a whole cohort; returns summary (Contract 4), rows, per-participant info."""
-    return run_experiments(
-        [name],
-        participants,
-        seed,
-        practice=practice,
-        timeout=timeout,
-        workers=workers,
-        scheduler=scheduler,
-        record=record,
-        progress=progress,
-        arm_choice=arm_choice,
-        laws=laws,
-    )[name]
+def run_experiment(name: str, participants: int | None = None, seed: int = 0, **kw) -> dict:
+    """Run a whole cohort; returns summary (Contract 4), rows, per-participant info.
+    Keywords as for `run_experiments`."""
+    return run_experiments([name], participants, seed, **kw)[name]
 
 
 def run_experiments(
