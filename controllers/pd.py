@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._common import as_xy, check_params, clip_norm, param
-from .psmc import ProxyState
+from .psmc import ProxyState, error_difference
 
 
 @dataclass(frozen=True)
@@ -32,11 +32,7 @@ def pd_step(
     p: PDParams, s: ProxyState, pdx: float, pdy: float, px: float, py: float
 ) -> tuple[ProxyState, float, float, bool]:
     """One sample of eq. 15. Returns (state, f_x, f_y, saturated)."""
-    if s.primed:
-        gx = (pdx - s.pdx) - (px - s.px)
-        gy = (pdy - s.pdy) - (py - s.py)
-    else:
-        gx = gy = 0.0
+    gx, gy = error_difference(s, pdx, pdy, px, py)
     k = p.K
     c = p.H / p.T
     fx, fy, sat = clip_norm(k * ((pdx - px) + c * gx), k * ((pdy - py) + c * gy), p.F)

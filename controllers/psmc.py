@@ -47,6 +47,15 @@ class ProxyState(NamedTuple):
     primed: bool = False
 
 
+def error_difference(
+    s: ProxyState, pdx: float, pdy: float, px: float, py: float
+) -> tuple[float, float]:
+    """grad p_d(k) - grad p(k), m: zero on the first sample (p(-1) = p(0), p_d(-1) = p_d(0))."""
+    if s.primed:
+        return (pdx - s.pdx) - (px - s.px), (pdy - s.pdy) - (py - s.py)
+    return 0.0, 0.0
+
+
 def sliding_force(
     K: float,
     B: float,
@@ -59,11 +68,7 @@ def sliding_force(
     py: float,
 ) -> tuple[float, float]:
     """f*(k) of eq. 11 (unsaturated), shared by the Cartesian and torque-limited laws."""
-    if s.primed:
-        gx = (pdx - s.pdx) - (px - s.px)
-        gy = (pdy - s.pdy) - (py - s.py)
-    else:
-        gx = gy = 0.0
+    gx, gy = error_difference(s, pdx, pdy, px, py)
     sx = (pdx - px) + H * gx / T
     sy = (pdy - py) + H * gy / T
     a = (B + K * T) / (H + T)

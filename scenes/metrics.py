@@ -10,6 +10,9 @@ log10 |p - p_d| dt (p in m), as the mean over the samples in [t0, t1].
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+
 import numpy as np
 
 # Errors below this are counted as this (m): log10(0) would be -inf, and no
@@ -38,3 +41,14 @@ def mean_log_error(t: np.ndarray, p: np.ndarray, p_d: np.ndarray, t0: float, t1:
         raise ValueError(f"no samples in [{t0}, {t1}] s")
     err = np.hypot(*(np.asarray(p, float)[sel] - np.asarray(p_d, float)[sel]).T)
     return float(np.log10(np.maximum(err, ERROR_FLOOR)).mean())
+
+
+def mean_sd(values: Sequence[float]) -> tuple[float, float]:
+    """Mean and sample standard deviation (n - 1; NaN for n < 2). Empty: (NaN, NaN)."""
+    n = len(values)
+    if n == 0:
+        return math.nan, math.nan
+    m = math.fsum(values) / n
+    if n < 2:
+        return m, math.nan
+    return m, math.sqrt(math.fsum((v - m) ** 2 for v in values) / (n - 1))

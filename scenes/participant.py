@@ -86,6 +86,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 
 from .arm import DEFAULT_FEEDFORWARD, GRIPS, ArmParams, arm_preset, cocontracted
+from .profiles import min_jerk
 
 # Seen speed below which the tool counts as at rest before a correction, m/s.
 V_SETTLE = 0.01
@@ -224,16 +225,6 @@ def draw_params(rng: np.random.Generator) -> ParticipantParams:
 def participant_rng(seed: int, index: int) -> np.random.Generator:
     """The Generator of participant `index` of a cohort seeded `seed` (independent streams)."""
     return np.random.default_rng(np.random.SeedSequence([int(seed), int(index)]))
-
-
-def _min_jerk(u: float) -> tuple[float, float]:
-    """Normalized minimum-jerk position and d/du, clamped to [0, 1]."""
-    if u <= 0.0:
-        return 0.0, 0.0
-    if u >= 1.0:
-        return 1.0, 0.0
-    w = 1.0 - u
-    return u * u * u * (10.0 + u * (-15.0 + 6.0 * u)), 30.0 * u * u * w * w
 
 
 class VirtualParticipant:
@@ -381,7 +372,7 @@ class VirtualParticipant:
         t0, x0, y0, x1, y1, d = self._sub
         u = (tt - t0) / d
         if u < 1.0:
-            a, da = _min_jerk(u)
+            a, da = min_jerk(u)
             return x0 + a * (x1 - x0), y0 + a * (y1 - y0), da * math.hypot(x1 - x0, y1 - y0) / d
         # The plan is over: look (tau_v late) and correct if the dot is off the target.
         waited = tt - self._plan_end
@@ -414,12 +405,10 @@ class VirtualParticipant:
             g, p = task.geometry, self.params
             lead = p.prediction * (p.visual_delay + p.lag)  # predicted part of the delay, s
             k = p.crossover * self._dt
-            self._curve = (g.A_x, g.A_y, g.B_y, g.W, g.duration, p.visual_delay, lead, k)
-        A_x, A_y, B_y, W, dur, tv, lead, k = self._curve
-        ta = min(max(tt - tv + lead, 0.0), dur)  # the time aimed at
-        ts = min(max(tt - tv, 0.0), dur)  # the time seen
-        ax, ay = A_x * math.sin(W * ta), A_y * math.sin(2.0 * W * ta) + B_y
-        dx, dy = A_x * math.sin(W * ts), A_y * math.sin(2.0 * W * ts) + B_y
+            self._curve = (g.desired, g.duration, p.visual_delay, lead, k)
+        desired, dur, tv, lead, k = self._curve
+        ax, ay = desired(min(max(tt - tv + lead, 0.0), dur))  # where it aims: ahead
+        dx, dy = desired(min(max(tt - tv, 0.0), dur))  # where it sees the dot
         sx, sy = self._seen(self._nv)
         self._cx += k * (dx - sx)
         self._cy += k * (dy - sy)

@@ -18,16 +18,8 @@ The arm (scenes/arm.py) turns the pointer into the human force.
 
 from __future__ import annotations
 
+from .profiles import min_jerk
 from .tasks import Positioning, Tracking
-
-
-def min_jerk(u: float) -> float:
-    """Normalized minimum-jerk position, 0 at u <= 0, 1 at u >= 1."""
-    if u <= 0.0:
-        return 0.0
-    if u >= 1.0:
-        return 1.0
-    return u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
 
 
 class ScriptedHand:
@@ -56,7 +48,7 @@ class ScriptedHand:
         if task.phase == "reach" and isinstance(task, Positioning):
             (x0, y0), (x1, y1) = task.home, task.targets[task.target]
             u = (task.trial_time(t) - self.reaction) / self.duration
-            a = min_jerk(u)
+            a, _ = min_jerk(u)
             ox, oy = self.offset
             if u >= 1.0:
                 px, py = world.device.position()

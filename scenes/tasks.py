@@ -167,8 +167,7 @@ class Tracking(_Trials):
     def curve(self, n: int = 400) -> np.ndarray:
         """(n, 2) points of the whole Lissajous curve, m."""
         g = self.geometry
-        s = np.linspace(0.0, 2 * math.pi, n)
-        return np.column_stack((g.A_x * np.sin(s), g.A_y * np.sin(2 * s) + g.B_y))
+        return np.array([g.desired(t) for t in np.linspace(0.0, 2 * math.pi / g.W, n)])
 
     def desired(self, t: float) -> tuple[float, float]:
         if self.phase == "track":

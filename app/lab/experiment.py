@@ -63,17 +63,33 @@ def trial_plan(
 ) -> list[tuple]:
     """(block, setting, target) of participant `index`: practice, then measured trials
     (every setting of the paper's comparisons, then each plug-in law in `laws`)."""
+    from scenes.presets import COMPARISONS
+
+    settings = sorted({s for pair in COMPARISONS for s in pair}) + list(laws)
+    blocks = ("practice", "main") if practice else ("main",)
+    return shuffled_plan(name, settings, seed, index, 1, blocks)
+
+
+def shuffled_plan(
+    name: str,
+    settings: Sequence[str],
+    seed: int,
+    index: int,
+    stream: int,
+    blocks: Sequence[str] = ("main",),
+) -> list[tuple]:
+    """(block, setting, target) for every setting x target of experiment `name` once per
+    block, each block in its own random order from `SeedSequence([seed, index, stream])`."""
     import numpy as np
 
-    from scenes.presets import COMPARISONS, get_experiment
+    from scenes.presets import get_experiment
 
     exp = get_experiment(name)
-    settings = sorted({s for pair in COMPARISONS for s in pair}) + list(laws)
     targets = range(len(exp.geometry.targets)) if exp.task == "positioning" else (None,)
     combos = [(s, t) for s in settings for t in targets]
-    rng = np.random.default_rng(np.random.SeedSequence([int(seed), int(index), 1]))
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), int(index), stream]))
     plan = []
-    for block in ("practice", "main") if practice else ("main",):
+    for block in blocks:
         plan += [(block, *combos[i]) for i in rng.permutation(len(combos))]
     return plan
 

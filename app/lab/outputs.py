@@ -12,11 +12,22 @@ from __future__ import annotations
 import csv
 import json
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 from app.lab.experiment import CSV_FIELDS
 from app.lab.figures import bar_plot
 from app.lab.stats import MEASURES, format_tables
+
+
+def write_csv(path: Path, rows: Sequence[dict], fields: Sequence[str]) -> Path:
+    """Rows of dicts as CSV with the columns `fields` (None as an empty cell)."""
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(fields), lineterminator="\n")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: "" if r[k] is None else r[k] for k in fields})
+    return path
 
 
 def write_outputs(folder: str | Path, result: dict) -> list[Path]:
@@ -27,11 +38,7 @@ def write_outputs(folder: str | Path, result: dict) -> list[Path]:
     paths = [folder / "summary.json", folder / "run.json", folder / "trials.csv"]
     paths[0].write_text(json.dumps(s, indent=2) + "\n")
     paths[1].write_text(json.dumps(result["run"], indent=2) + "\n")
-    with paths[2].open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=CSV_FIELDS, lineterminator="\n")
-        w.writeheader()
-        for r in result["rows"]:
-            w.writerow({k: "" if r[k] is None else r[k] for k in CSV_FIELDS})
+    write_csv(paths[2], result["rows"], CSV_FIELDS)
     for m in MEASURES[result["task"]]:
         paths.append(bar_plot(s, m, folder / f"{m}.png"))
     paths += write_recordings(folder, result)

@@ -17,6 +17,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from scenes.metrics import mean_sd
+
 
 @dataclass(frozen=True)
 class TTest:
@@ -27,17 +29,6 @@ class TTest:
     @property
     def stars(self) -> str:
         return stars(self.p)
-
-
-def mean_sd(values: Sequence[float]) -> tuple[float, float]:
-    """Mean and sample standard deviation (n - 1; NaN for n < 2). Empty: (NaN, NaN)."""
-    n = len(values)
-    if n == 0:
-        return math.nan, math.nan
-    m = math.fsum(values) / n
-    if n < 2:
-        return m, math.nan
-    return m, math.sqrt(math.fsum((v - m) ** 2 for v in values) / (n - 1))
 
 
 def paired_t(a: Sequence[float], b: Sequence[float]) -> TTest:

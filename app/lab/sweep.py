@@ -30,8 +30,9 @@ import math
 from pathlib import Path
 
 from app.lab.executors import map_jobs
-from app.lab.experiment import EXPERIMENT_TIMEOUT_S, run_participant
+from app.lab.experiment import EXPERIMENT_TIMEOUT_S, run_participant, shuffled_plan
 from app.lab.figures import map_plot, sweep_plot
+from app.lab.outputs import write_csv
 from app.lab.stats import mean_sd
 
 PAIRS = {"A": ("I", "II"), "B": ("III", "IV")}
@@ -62,18 +63,6 @@ def _settings(experiment: str, Hs: list[float], law: str | None = None) -> dict:
     return {f"H={h:.4g}": base.with_(H=h, name=f"H={h:.4g}") for h in Hs}
 
 
-def _plan(experiment: str, names: list[str], seed: int, index: int, stream: int) -> list:
-    import numpy as np
-
-    from scenes.presets import get_experiment
-
-    exp = get_experiment(experiment)
-    targets = range(len(exp.geometry.targets)) if exp.task == "positioning" else (None,)
-    combos = [(n, t) for n in names for t in targets]
-    rng = np.random.default_rng(np.random.SeedSequence([int(seed), int(index), stream]))
-    return [("main", *combos[i]) for i in rng.permutation(len(combos))]
-
-
 def _jobs(experiments, Hs, participants, seed, arm_choice, law=None) -> list[tuple]:
     from controllers.laws import PLUGIN_SPECS
 
@@ -82,7 +71,7 @@ def _jobs(experiments, Hs, participants, seed, arm_choice, law=None) -> list[tup
     for name, stream in experiments:
         settings = _settings(name, Hs, law)
         for i in range(participants):
-            plan = _plan(name, list(settings), seed, i, stream)
+            plan = shuffled_plan(name, list(settings), seed, i, stream)
             timeout = EXPERIMENT_TIMEOUT_S
             jobs.append((name, i, seed, False, timeout, False, settings, plan, arm_choice, specs))
     return jobs
@@ -224,17 +213,6 @@ def format_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def _write_table(path: Path, rows: list[dict]) -> Path:
-    import csv
-
-    with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]), lineterminator="\n")
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: "" if v is None else v for k, v in r.items()})
-    return path
-
-
 def _arm_label(meta: dict) -> str:
     arm = meta.get("arm") or "drawn"
     ff = "feed-forward" if meta.get("feedforward", True) else "no feed-forward"
@@ -245,7 +223,7 @@ def _write(folder, stem: str, rows: list[dict], meta: dict, plot, title: str) ->
     """STEM.json (meta + rows), STEM.csv and STEM.png (`plot(rows, path, title)`) in folder."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    paths = [folder / f"{stem}.json", _write_table(folder / f"{stem}.csv", rows)]
+    paths = [folder / f"{stem}.json", write_csv(folder / f"{stem}.csv", rows, list(rows[0]))]
     paths[0].write_text(json.dumps({**meta, "rows": rows}, indent=2) + "\n")
     paths.append(plot(rows, folder / f"{stem}.png", title))
     return paths

@@ -13,6 +13,8 @@ import io
 import math
 from dataclasses import dataclass
 
+from scenes.metrics import mean_sd
+
 MEASURES = {"positioning": ("T", "D"), "tracking": ("L",)}
 UNITS = {"T": "s", "D": "m", "L": "log10 m"}
 
@@ -75,7 +77,7 @@ class ResultsTable:
             for m in MEASURES.get(task, ()):
                 vals = [getattr(r, m) for r in rows if getattr(r, m) is not None]
                 if vals:
-                    out.append(Summary(exp, task, setting, m, *_mean_sd(vals), len(vals)))
+                    out.append(Summary(exp, task, setting, m, *mean_sd(vals), len(vals)))
         return out
 
     def markdown(self) -> str:
@@ -107,14 +109,6 @@ class ResultsTable:
         for s in self.summary():
             w.writerow([s.experiment, s.task, s.setting, s.measure, s.mean, _cell(s.sd), s.n])
         return buf.getvalue()
-
-
-def _mean_sd(vals: list[float]) -> tuple[float, float]:
-    n = len(vals)
-    mean = sum(vals) / n
-    if n < 2:
-        return mean, math.nan
-    return mean, math.sqrt(sum((v - mean) ** 2 for v in vals) / (n - 1))
 
 
 def _cell(v) -> str:
