@@ -116,25 +116,22 @@ def run_sweep(
     participants: int = 6,
     seed: int = 0,
     *,
-    workers: int | None = None,
-    scheduler=None,
-    progress=None,
     arm_choice: dict | None = None,
     law: str | None = None,
+    **executor,
 ) -> list[dict]:
     """One row per H: H_s, overshoot_mm, T_s, D_m, L (means) with _sd and counts.
 
     `arm_choice`: the participants' arm (feedforward, arm, grip, cocontraction), as for
     `scenes.participant.VirtualParticipant` (default: each one's own, the default model);
-    `law`: a registered plug-in law with a parameter H to sweep instead of PSMC.
+    `law`: a registered plug-in law with a parameter H to sweep instead of PSMC;
+    `executor`: workers, scheduler, progress, as for `app.lab.executors.map_jobs`.
     """
     choice = _check(participants, arm_choice)
     Hs = Hs or H_values(0.005, 1.0, 9)
     pos, trk = PAIRS[device]
     jobs = _jobs(((pos, 2), (trk, 3)), Hs, participants, seed, choice, law)
-    results = map_jobs(
-        run_participant, jobs, workers=workers, scheduler=scheduler, progress=progress
-    )
+    results = map_jobs(run_participant, jobs, **executor)
     rows = [r for res in results for r in res["rows"]]
     out = []
     for h in Hs:
@@ -158,14 +155,13 @@ def run_map(
     participants: int = 6,
     seed: int = 0,
     *,
-    workers: int | None = None,
-    scheduler=None,
-    progress=None,
     arm_choice: dict | None = None,
     law: str | None = None,
+    **executor,
 ) -> list[dict]:
     """The map: one row per (arm level, H) of positioning trials, with k_a, b_a and the
-    damping ratio at the default mass, and overshoot_mm, T_s, D_m (means, sds)."""
+    damping ratio at the default mass, and overshoot_mm, T_s, D_m (means, sds).
+    Keywords as for `run_sweep`."""
     from scenes.arm import DEFAULT_MASS, cocontracted
 
     choice = _check(participants, arm_choice)
@@ -176,9 +172,7 @@ def run_map(
     jobs = []
     for c in levels:
         jobs += _jobs(((pos, 2),), Hs, participants, seed, {**choice, "cocontraction": c}, law)
-    results = map_jobs(
-        run_participant, jobs, workers=workers, scheduler=scheduler, progress=progress
-    )
+    results = map_jobs(run_participant, jobs, **executor)
     out = []
     for j, c in enumerate(levels):
         k, b = cocontracted(c)
