@@ -26,7 +26,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from app.lab.executors import default_workers, map_jobs  # noqa: E402
-from app.lab.experiment import run_participant  # noqa: E402
+from app.lab.experiment import ParticipantJob, run_participant  # noqa: E402
 from app.lab.stats import mean_sd  # noqa: E402
 from scenes.presets import get_experiment  # noqa: E402
 
@@ -53,12 +53,14 @@ def main(argv: list[str] | None = None) -> int:
     jobs, keys = [], []
     for label, choice in CANDIDATES.items():
         for i in range(args.participants):
-            jobs.append((exp.name, i, args.seed, False, 20.0, False, table, plan, choice))
+            jobs.append(
+                ParticipantJob(exp.name, i, args.seed, False, 20.0, False, table, plan, choice)
+            )
             keys.append(label)
     done = map_jobs(run_participant, jobs, workers=args.workers or default_workers())
     out: dict[str, dict] = {}
     for label in CANDIDATES:
-        rows = [r for k, res in zip(keys, done, strict=True) if k == label for r in res["rows"]]
+        rows = [r for k, res in zip(keys, done, strict=True) if k == label for r in res.rows]
         out[label] = {}
         for s in SETTINGS:
             ok = [r for r in rows if r["setting"] == s and not r["timeout"]]

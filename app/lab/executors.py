@@ -27,7 +27,7 @@ def map_jobs(
     scheduler=None,
     progress: Progress | None = None,
 ) -> list:
-    """fn(*job) for each job, results in the order of `jobs`: inline (workers = 1),
+    """fn(job) for each job, results in the order of `jobs`: inline (workers = 1),
     on local processes (default: one per core), or on the Dask cluster `scheduler`
     (an address such as tcp://127.0.0.1:8786, a LocalCluster or a Client).
     Each job carries its own seed, so the results do not depend on the executor."""
@@ -41,7 +41,7 @@ def map_jobs(
     if n == 1 or total <= 1:
         out = []
         for i, job in enumerate(jobs):
-            out.append(fn(*job))
+            out.append(fn(job))
             tick(i + 1, total)
         return out
     import multiprocessing as mp
@@ -50,7 +50,7 @@ def map_jobs(
     results: dict[int, object] = {}
     ctx = mp.get_context("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
     with ProcessPoolExecutor(max_workers=min(n, total), mp_context=ctx) as pool:
-        futures = {pool.submit(fn, *job): i for i, job in enumerate(jobs)}
+        futures = {pool.submit(fn, job): i for i, job in enumerate(jobs)}
         for done, fut in enumerate(as_completed(futures), 1):
             results[futures[fut]] = fut.result()
             tick(done, total)
@@ -63,7 +63,7 @@ def _dask(fn: Callable, jobs: Sequence[tuple], scheduler, tick: Progress) -> lis
     own = not isinstance(scheduler, Client)
     client = Client(scheduler) if own else scheduler
     try:
-        futures = [client.submit(fn, *job, pure=False) for job in jobs]
+        futures = [client.submit(fn, job, pure=False) for job in jobs]
         index = {f.key: i for i, f in enumerate(futures)}
         results: dict[int, object] = {}
         for done, fut in enumerate(as_completed(futures), 1):

@@ -21,7 +21,8 @@ same whatever the executor (inline, local processes, a Dask cluster).
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 
 from app.lab.executors import map_jobs
 
@@ -141,38 +142,58 @@ def make_session(name: str, setting, seed: int, index: int, **arm_choice):
     return World(make_device(exp.device, setting.T), setting, task, driver=participant), participant
 
 
-def run_participant(
-    name: str,
-    index: int,
-    seed: int,
-    practice: bool = True,
-    timeout: float = EXPERIMENT_TIMEOUT_S,
-    record: bool = False,
-    settings: dict | None = None,
-    plan: Sequence[tuple] | None = None,
-    arm_choice: dict | None = None,
-    law_specs: Sequence[str] = (),
-) -> dict:
-    """Every trial of one participant. Returns plain data (picklable):
-    rows (dicts with CSV_FIELDS), params, timeouts, sim_time (s), wall and cpu (s), and,
-    if `record`, the measured trials as (setting, t_start, t_end, metrics, array).
+@dataclass(frozen=True)
+class ParticipantJob:
+    """One participant's whole run, as a worker process gets it (picklable).
 
-    `settings` maps setting names to `Setting`s (default: the experiment's table);
-    `plan` is a list of (block, setting name, target) (default: `trial_plan`);
-    `arm_choice` (feedforward, arm, grip) as for `VirtualParticipant` (default: the model's);
-    `law_specs`: plug-in laws to load first (a worker process starts without them).
+    settings: setting name -> `Setting` (default: the experiment's table); plan:
+    (block, setting name, target) per trial (default: `trial_plan`); arm_choice:
+    feedforward, arm, grip, cocontraction as for `VirtualParticipant` (default: the
+    model's); law_specs: plug-in laws to load first (a worker starts without them).
     """
+
+    experiment: str
+    index: int
+    seed: int
+    practice: bool = True
+    timeout: float = EXPERIMENT_TIMEOUT_S  # s after the start beep
+    record: bool = False  # keep the measured trials' samples
+    settings: Mapping | None = None
+    plan: tuple | None = None
+    arm_choice: Mapping | None = None
+    law_specs: tuple = ()
+
+
+@dataclass(frozen=True)
+class ParticipantResult:
+    """What one participant's run gives back (picklable, plain data)."""
+
+    experiment: str
+    participant: int
+    params: dict  # the participant's drawn parameters
+    rows: list  # one dict per trial, keys CSV_FIELDS
+    timeouts: int  # measured trials that timed out
+    sim_time: float  # s simulated
+    wall: float  # s
+    cpu: float  # s of CPU in the worker
+    recorded: list  # if record: (setting, t_start, t_end, metrics, samples array) per trial
+
+
+def run_participant(job: ParticipantJob) -> ParticipantResult:
+    """Every trial of one participant (see `ParticipantJob` for the choices)."""
     from controllers import load_laws
     from scenes.presets import get_experiment
     from scenes.sample import samples_to_array
     from scenes.scripted import run_trial
 
     t_wall, t_cpu = time.perf_counter(), time.process_time()
-    load_laws(law_specs)
+    load_laws(job.law_specs)
+    name, index, seed, timeout = job.experiment, job.index, job.seed, job.timeout
     exp = get_experiment(name)
-    table = settings or exp.settings
-    plan = list(plan) if plan is not None else trial_plan(name, seed, index, practice)
-    world, participant = make_session(name, table[plan[0][1]], seed, index, **(arm_choice or {}))
+    table = job.settings or exp.settings
+    plan = list(job.plan) if job.plan is not None else trial_plan(name, seed, index, job.practice)
+    arm_choice = dict(job.arm_choice or {})
+    world, participant = make_session(name, table[plan[0][1]], seed, index, **arm_choice)
     rows, recorded, timeouts, steps = [], [], 0, 0
     for n, (block, setting, target) in enumerate(plan):
         world.set_setting(table[setting])
@@ -195,21 +216,21 @@ def run_participant(
         if exp.task == "positioning":
             row["overshoot"] = overshoot(samples, world.task.home, world.task.targets[target])
         rows.append(row)
-        if record and block == "main":
+        if job.record and block == "main":
             recorded.append(
                 (setting, result.t_start, result.t_end, result.metrics(), samples_to_array(samples))
             )
-    return {
-        "experiment": name,
-        "participant": index,
-        "params": participant.params.as_dict(),
-        "rows": rows,
-        "timeouts": timeouts,
-        "sim_time": steps * world.T,
-        "wall": time.perf_counter() - t_wall,
-        "cpu": time.process_time() - t_cpu,
-        "recorded": recorded,
-    }
+    return ParticipantResult(
+        experiment=name,
+        participant=index,
+        params=participant.params.as_dict(),
+        rows=rows,
+        timeouts=timeouts,
+        sim_time=steps * world.T,
+        wall=time.perf_counter() - t_wall,
+        cpu=time.process_time() - t_cpu,
+        recorded=recorded,
+    )
 
 
 def run_experiment(name: str, participants: int | None = None, seed: int = 0, **kw) -> dict:
@@ -260,19 +281,21 @@ def run_experiments(
         for i in range(sizes[name]):
             plan = trial_plan(name, seed, i, practice, laws) if laws else None
             jobs.append(
-                (name, i, seed, practice, timeout, i < record, table, plan, arm_choice, specs)
+                ParticipantJob(
+                    name, i, seed, practice, timeout, i < record, table, plan, arm_choice, specs
+                )
             )
     done = map_jobs(run_participant, jobs, workers=workers, scheduler=scheduler, progress=progress)
     wall = time.perf_counter() - t0
     out = {}
     for name in names:
         exp = get_experiment(name)
-        results = [r for r in done if r["experiment"] == name]
+        results = [r for r in done if r.experiment == name]
         n = sizes[name]
-        rows = [r for res in results for r in res["rows"]]
+        rows = [r for res in results for r in res.rows]
         main = [r for r in rows if r["block"] == "main"]
         summary = summarize(name, exp.task, main, n, seed, comparisons, (*SETTINGS, *laws))
-        sim = sum(res["sim_time"] for res in results)
+        sim = sum(res.sim_time for res in results)
         out[name] = {
             "summary": summary,
             "task": exp.task,
@@ -286,14 +309,14 @@ def run_experiments(
                 "practice": practice,
                 "countdown_s": COUNTDOWN,
                 "timeout_s": timeout,
-                "timeouts": sum(res["timeouts"] for res in results),
+                "timeouts": sum(res.timeouts for res in results),
                 "trials": len(main),
                 "sim_time_s": sim,
                 "wall_s": wall,
                 "run_with": list(names),
-                "cpu_s": sum(res["cpu"] for res in results),  # CPU time of the simulations
+                "cpu_s": sum(res.cpu for res in results),  # CPU time of the simulations
                 "executor": "dask" if scheduler is not None else f"processes:{workers or 'auto'}",
-                "params": [res["params"] for res in results],
+                "params": [res.params for res in results],
                 "arm": arm_choice or {},
                 "laws": {law: PLUGIN_SPECS.get(law, law) for law in laws},
             },

@@ -48,7 +48,7 @@ def write_outputs(folder: str | Path, result: dict) -> list[Path]:
 def write_recordings(folder: Path, result: dict) -> list[Path]:
     """One .rrd (Contract 3, via app.telemetry.recorder) per recorded participant: its measured
     trials on one sim_time line, each with its setting and trial marks."""
-    todo = [p for p in result["participants"] if p["recorded"]]
+    todo = [p for p in result["participants"] if p.recorded]
     if not todo:
         return []
     try:
@@ -61,14 +61,14 @@ def write_recordings(folder: Path, result: dict) -> list[Path]:
     exp = get_experiment(result["run"]["experiment"])
     paths = []
     for p in todo:
-        path = folder / f"trials_p{p['participant']:02d}.rrd"
-        first = exp.settings[p["recorded"][0][0]]
+        path = folder / f"trials_p{p.participant:02d}.rrd"
+        first = exp.settings[p.recorded[0][0]]
         with Telemetry(
             record=path,
             settings=_settings(exp, first),
             has_tau=None,  # the samples tell
         ) as tel:
-            for k, (setting, t_start, t_end, metrics, array) in enumerate(p["recorded"]):
+            for k, (setting, t_start, t_end, metrics, array) in enumerate(p.recorded):
                 if k:
                     tel.log_settings(_settings(exp, exp.settings[setting]), t=float(array[0, 0]))
                 tel.trial_start(t_start, trial=k + 1, setting=setting)

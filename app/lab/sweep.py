@@ -30,7 +30,11 @@ import math
 from pathlib import Path
 
 from app.lab.executors import map_jobs
-from app.lab.experiment import EXPERIMENT_TIMEOUT_S, run_participant, shuffled_plan
+from app.lab.experiment import (
+    ParticipantJob,
+    run_participant,
+    shuffled_plan,
+)
 from app.lab.figures import map_plot, sweep_plot
 from app.lab.outputs import write_csv
 from app.lab.stats import mean_sd
@@ -72,8 +76,18 @@ def _jobs(experiments, Hs, participants, seed, arm_choice, law=None) -> list[tup
         settings = _settings(name, Hs, law)
         for i in range(participants):
             plan = shuffled_plan(name, list(settings), seed, i, stream)
-            timeout = EXPERIMENT_TIMEOUT_S
-            jobs.append((name, i, seed, False, timeout, False, settings, plan, arm_choice, specs))
+            jobs.append(
+                ParticipantJob(
+                    name,
+                    i,
+                    seed,
+                    practice=False,
+                    settings=settings,
+                    plan=tuple(plan),
+                    arm_choice=arm_choice,
+                    law_specs=specs,
+                )
+            )
     return jobs
 
 
@@ -132,7 +146,7 @@ def run_sweep(
     pos, trk = PAIRS[device]
     jobs = _jobs(((pos, 2), (trk, 3)), Hs, participants, seed, choice, law)
     results = map_jobs(run_participant, jobs, **executor)
-    rows = [r for res in results for r in res["rows"]]
+    rows = [r for res in results for r in res.rows]
     out = []
     for h in Hs:
         key = f"H={h:.4g}"
@@ -176,9 +190,7 @@ def run_map(
     out = []
     for j, c in enumerate(levels):
         k, b = cocontracted(c)
-        rows = [
-            r for res in results[j * participants : (j + 1) * participants] for r in res["rows"]
-        ]
+        rows = [r for res in results[j * participants : (j + 1) * participants] for r in res.rows]
         for h in Hs:
             key = f"H={h:.4g}"
             sel = [r for r in rows if r["setting"] == key]
