@@ -14,17 +14,17 @@ from .laws import (
     get_law,
     law_fields,
     law_params,
-    load_law,
-    load_laws,
     register_law,
 )
 from .none import NoGuidance, NoGuidanceParams, none_step
 from .pd import PDParams, SaturatedPD, pd_step
+from .plugins import PLUGIN_SPECS, load_law, load_laws
 from .psmc import PSMC, ProxyState, PSMCParams, psmc_step
 from .torque_limited import TorqueLimitedParams, TorqueLimitedPSMC, torque_limited_step
 
 __all__ = [
     "LAWS",
+    "PLUGIN_SPECS",
     "Law",
     "LawError",
     "check_params",

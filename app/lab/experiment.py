@@ -262,7 +262,7 @@ def run_experiments(
     match) in every participant's plan and compared with C2 and C0.
     """
     from app.lab.stats import SETTINGS, summarize
-    from controllers.laws import PLUGIN_SPECS
+    from controllers import PLUGIN_SPECS
     from scenes.presets import COMPARISONS, get_experiment
 
     specs = tuple(PLUGIN_SPECS[law] for law in laws if law in PLUGIN_SPECS)

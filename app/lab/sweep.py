@@ -68,7 +68,7 @@ def _settings(experiment: str, Hs: list[float], law: str | None = None) -> dict:
 
 
 def _jobs(experiments, Hs, participants, seed, arm_choice, law=None) -> list[tuple]:
-    from controllers.laws import PLUGIN_SPECS
+    from controllers import PLUGIN_SPECS
 
     specs = (PLUGIN_SPECS[law],) if law in PLUGIN_SPECS else ()
     jobs = []

@@ -25,14 +25,8 @@ from controllers import (
     psmc_step,
     torque_limited_step,
 )
-from controllers.laws import (
-    BUILTIN,
-    PLUGIN_SPECS,
-    STANDARD_PARAMS,
-    check_step,
-    load_laws,
-    unregister_law,
-)
+from controllers.laws import BUILTIN, STANDARD_PARAMS, check_step
+from controllers.plugins import PLUGIN_SPECS, load_laws, unregister_law
 
 pos = st.floats(-0.5, 0.5, allow_nan=False)
 path = st.lists(st.tuples(pos, pos, pos, pos), min_size=1, max_size=30)

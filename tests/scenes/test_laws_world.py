@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 
 from controllers import LAWS, Law, check_params, clip_norm, load_law, param
-from controllers.laws import BUILTIN, register_law, unregister_law
+from controllers.laws import BUILTIN, register_law
+from controllers.plugins import unregister_law
 from scenes.point_tool import PointTool
 from scenes.presets import Setting, get_setting
 from scenes.scripted import ScriptedHand
