@@ -73,8 +73,9 @@ correlation time tau_o and stationary sd s_h (1 + |r'| / V_REF) per axis:
 postural drift / tremor at rest, growing with the planned speed
 (signal-dependent noise, Harris & Wolpert 1998).
 
-Every parameter is drawn per participant, uniformly from `RANGES` (scenes/participant_params.py), by a
-numpy Generator; the same Generator then draws that participant's noise.
+Every parameter is drawn per participant, uniformly from `RANGES`
+(scenes/participant_params.py), by a numpy Generator; the same Generator
+then draws that participant's noise.
 Same seed, same participant, same movements.
 """
 
