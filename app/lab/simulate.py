@@ -24,6 +24,6 @@ def run_trials(world: World, trials: int, target: int | None, recorder=None) -> 
     for _ in range(trials):
         result, samples = run_trial(world, target)
         if recorder is not None:
-            recorder.log_samples(samples)
+            recorder.extend(samples)
             recorder.log_trial(result)
         yield result

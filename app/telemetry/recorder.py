@@ -69,7 +69,7 @@ class Telemetry:
     "spawn" (plus a native viewer window where a display exists).
     server_memory_limit bounds what the gRPC server keeps for late viewers.
 
-    Feed samples with `append` / `extend` / `extend_array` from the session
+    Feed samples with `extend` (Samples) or `extend_array` (arrays) from the session
     thread. The live stream gets them in batches of `flush_rows` (default 200:
     125 ms at 1600 Hz), the file in batches of `file_flush_rows` (default 1600:
     fewer, bigger chunks make smaller files and a smaller footer in memory);
@@ -149,7 +149,7 @@ class Telemetry:
         )
         # Without a sink a RecordingStream buffers everything in memory: stay silent instead.
         self.enabled = bool(self._streams)
-        # With a flusher thread, append/extend only buffer (up to a cap that bounds memory).
+        # With a flusher thread, extend only buffers (up to a cap that bounds memory).
         self._buffer_rows = (
             MAX_BUFFER_ROWS
             if flush_interval_s is not None
@@ -188,20 +188,13 @@ class Telemetry:
 
     # -- samples --------------------------------------------------------------
 
-    def append(self, sample: Sample) -> None:
-        """Buffer one sample; what is due is sent every few hundred samples."""
-        self.extend((sample,))
-
     def extend(self, samples: Iterable[Sample]) -> None:
-        """Buffer many samples (e.g. the result of `world.run(n)`)."""
+        """Buffer samples (e.g. the result of `world.run(n)`); what is due is sent every
+        few hundred samples. The other way in is `extend_array`."""
         with self._lock:
             self._buf.extend(samples)
             if len(self._buf) >= self._buffer_rows:
                 self._send_due(force=False)
-
-    def log_samples(self, samples: Iterable[Sample]) -> None:
-        """Same as `extend`."""
-        self.extend(samples)
 
     def extend_array(self, array: np.ndarray) -> None:
         """Buffer samples already stacked by `samples_to_array` (n, len(FIELDS))."""

@@ -32,7 +32,7 @@ def test_a_headless_trial_is_recorded_exactly(tmp_path: Path) -> None:
     tel = recorder_for_world(world, path=path, scene="experiment III")
     try:
         result, samples = run_trial(world, target=1)
-        tel.log_samples(samples)
+        tel.extend(samples)
         tel.log_trial(result)
     finally:
         tel.close()
@@ -94,7 +94,7 @@ def test_recordings_of_the_same_seed_are_identical(tmp_path: Path) -> None:
         tel = recorder_for_world(world, path=path)
         try:
             world.start_trial()
-            tel.log_samples(world.run(3000))
+            tel.extend(world.run(3000))
         finally:
             tel.close()
         values.append({e: series(read_back(path)[e]) for e in (*SIGNALS, SATURATED)})
@@ -111,7 +111,7 @@ def test_a_linkage_run_records_joint_torques(tmp_path: Path, experiment: str) ->
     try:
         world.start_trial()
         samples = world.run(2000)
-        tel.log_samples(samples)
+        tel.extend(samples)
     finally:
         tel.close()
     rows = read_back(path)

@@ -22,7 +22,7 @@ def recording(tmp_path: Path) -> tuple[Path, list[Sample]]:
     with Telemetry(record=path, settings=SETTINGS, file_flush_rows=200) as tel:
         tel.trial_start(0.1, target=2)
         for s in samples[:700]:
-            tel.append(s)
+            tel.extend((s,))
         tel.extend(samples[700:])
         tel.trial_end(0.6, {"T": 0.5, "D": 0.0123})
     return path, samples
@@ -124,7 +124,7 @@ def test_extend_array_records_the_same_values_as_append(tmp_path: Path) -> None:
     a, b = tmp_path / "a.rrd", tmp_path / "b.rrd"
     with Telemetry(record=a, settings=SETTINGS, file_flush_rows=64) as tel:
         for s in samples:
-            tel.append(s)
+            tel.extend((s,))
     with Telemetry(record=b, settings=SETTINGS, file_flush_rows=1000) as tel:
         tel.extend_array(samples_to_array(samples))
     ra, rb = read_back(a), read_back(b)
