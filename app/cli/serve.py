@@ -5,6 +5,11 @@ haptic-guide serve [--host 127.0.0.1] [--port 8080|0|auto] [--scene NAME]
                    [--recordings DIR] [--token TOKEN] [--max-sessions N]
                    [--max-sessions-per-address N] [--idle-pause S] [--idle-timeout S]
                    [--max-recording-mb MB] [--recordings-budget-mb MB]
+                   [--law pkg.module:LAW | --law path/file.py:LAW ...]
+
+Each `--law` is loaded and checked before the server starts (a bad one: one
+line on stderr, exit status 2) and joins the table of laws, so every tab's
+controller menu offers it with its parameters.
 """
 
 from __future__ import annotations
@@ -16,7 +21,7 @@ import sys
 import threading
 from collections.abc import Callable
 
-from app.cli.paths import recordings_dir, rrd_output
+from app.cli.paths import add_law_arg, load_law_args, recordings_dir, rrd_output
 from app.web.capacity import (
     DEFAULT_IDLE_FREE_S,
     DEFAULT_IDLE_PAUSE_S,
@@ -101,6 +106,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="live rerun plots: web viewer on 127.0.0.1 linked from the page (default), "
         "native viewer (spawn), or off",
     )
+    add_law_arg(p)
     p.set_defaults(func=run)
     return p
 
@@ -166,6 +172,7 @@ def run(args: argparse.Namespace) -> int:
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     port = getattr(args, "port", 8080)
     try:
+        load_law_args(args)  # before anything starts: the pages build their menus from the table
         limits = Limits(
             max_sessions=getattr(args, "max_sessions", DEFAULT_MAX_SESSIONS),
             max_per_address=getattr(args, "max_sessions_per_address", DEFAULT_MAX_PER_ADDRESS),

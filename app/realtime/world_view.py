@@ -45,6 +45,8 @@ class WorldView:
     results: tuple  # TrialResult, all of this world
     autopilot: bool = False  # a virtual participant drives the hand (app/realtime/autopilot.py)
     compare: object = None  # app.realtime.compare.CompareView of the last Compare H, or None
+    has_joints: bool = False  # the device has actuated joints (a linkage: Jacobian, tau)
+    law_error: str | None = None  # why the world left a law mid-run (scenes.world.World)
 
 
 def view_of(world) -> WorldView:
@@ -84,6 +86,8 @@ def view_of(world) -> WorldView:
         results=tuple(world.results),
         autopilot=engaged(world),
         compare=compare.view(world),
+        has_joints=world.device.has_joints,
+        law_error=getattr(world, "law_error", None),
     )
 
 

@@ -1,8 +1,12 @@
 """The page's "Guidance" folder: the control law and its parameters.
 
-The presets of the device's table (C0-C5, PD), the controller, K, B, H, F (or
-F_tau), T as typed numbers with units and ranges (`LAW_FIELDS`), log sliders
-for K and H, and a line with the setting in use. Callbacks only queue
+The presets of the device's table (C0-C5, PD), the controller menu and one
+typed number per law parameter, both built from the table of laws
+(`controllers.laws.LAWS`) when the page is built, so a plug-in law loaded
+before the server starts (`serve --law SPEC`) is in every tab's menu with its
+parameters. A parameter name is one field whatever law declares it; the panel
+shows the fields of the law in use only, with that law's unit and range. Log
+sliders for K and H, and a line with the setting in use. Callbacks only queue
 `world.set_setting` on the session; `sync(setting)` copies the world's setting
 back (once per change).
 """
@@ -10,38 +14,75 @@ back (once per change).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
 import viser
 
 from app.web.numbers import NumberField, finite
+from controllers.laws import LAWS, Law, law_fields
 from scenes.presets import get_setting
 
 if TYPE_CHECKING:
     from app.web.page import Page
 
-# What the controls accept: (unit, low, high, step). Values outside get a
-# visible message and change nothing. Typed values are parsed by app/web/numbers.py.
-LAW_FIELDS: dict[str, tuple[str, float, float, float]] = {
-    "K": ("N/m", 1e-3, 1e6, 1.0),
-    "B": ("N s/m", 0.0, 1e5, 0.1),
-    "H": ("s", 0.0, 10.0, 0.001),
-    "F": ("N", 0.0, 100.0, 0.01),
-    "F_tau": ("N m", 0.0, 100.0, 0.01),
-    "T": ("s", 1e-4, 1e-2, 1e-6),
-}
 # Log-scale sliders next to the number inputs: (log10 low, log10 high, step).
 LOG_SLIDERS: dict[str, tuple[float, float, float]] = {
     "K": (-1.0, 6.0, 0.05),
     "H": (-3.0, 0.5, 0.05),
 }
-CONTROLLER_MENU = {
-    "PSMC (eq. 11)": "psmc",
-    "saturated PD (eq. 15)": "pd",
-    "torque-limited PSMC (eq. 16)": "tl_psmc",
-    "none": "none",
-}
 PRESETS = ("C0", "C1", "C2", "C3", "C4", "C5", "PD")
+
+
+def controller_menu(laws: Iterable[Law] | None = None) -> dict[str, str]:
+    """The controller dropdown: label -> law name, in table order (a label two laws
+    share gets the name added, so every entry is one law)."""
+    laws = list(LAWS.values() if laws is None else laws)
+    labels = [law.label for law in laws]
+    return {
+        (law.label if labels.count(law.label) == 1 else f"{law.label} [{law.name}]"): law.name
+        for law in laws
+    }
+
+
+def parameter_fields(laws: Iterable[Law] | None = None) -> dict[str, tuple[str, float, float]]:
+    """name -> (unit, low, high) of every parameter of the laws, one entry per name
+    (the unit of the first law declaring it; the range spans all of them)."""
+    out: dict[str, tuple[str, float, float]] = {}
+    for law in LAWS.values() if laws is None else laws:
+        for name, unit, lo, hi in law_fields(law):
+            if name in out:
+                u, lo0, hi0 = out[name]
+                out[name] = (u, min(lo, lo0), max(hi, hi0))
+            else:
+                out[name] = (unit, lo, hi)
+    return out
+
+
+def law_ranges(law: Law) -> dict[str, tuple[str, float, float]]:
+    """name -> (unit, low, high) of `law`'s parameters."""
+    return {name: (unit, lo, hi) for name, unit, lo, hi in law_fields(law)}
+
+
+def param_value(setting, name: str) -> float:
+    """The value of parameter `name` in a setting (one of its fields or an extra)."""
+    extra = dict(setting.extra)
+    return float(extra[name] if name in extra else getattr(setting, name))
+
+
+def setting_line(s) -> str:
+    """The markdown line of the setting in use: its law and that law's parameters."""
+    law = s.law
+    ranges = law_ranges(law)
+    parts = []
+    for name, (unit, _, _) in ranges.items():
+        x = param_value(s, name)
+        parts.append(f"T {x * 1e3:.4g} ms" if name == "T" else f"{name} {x:g} {unit}")
+    line = f"Setting **{s.name}**: {law.label}" + (", " + ", ".join(parts) if parts else "")
+    if law.limit == "F" and "K" in ranges:
+        FK = s.F / s.K if s.K > 0 else math.inf
+        line += f"; F/K = {FK * 1e3:.3g} mm"
+    return line
 
 
 class GuidancePanel:
@@ -51,16 +92,18 @@ class GuidancePanel:
         self.page = page
         gui = page.client.gui
         self.shown = None  # the Setting the controls show (None: show the next one)
+        self.menu = controller_menu()  # label -> law name, as the table is now
+        self.fields = parameter_fields()  # name -> (unit, low, high) over all laws
         self.gui_presets = gui.add_button_group("Preset", PRESETS)
-        self.gui_controller = gui.add_dropdown("Controller", tuple(CONTROLLER_MENU))
+        self.gui_controller = gui.add_dropdown("Controller", tuple(self.menu))
         self.gui_params: dict[str, NumberField] = {}
-        for name, (unit, lo, hi, _step) in LAW_FIELDS.items():
+        for name, (unit, lo, hi) in self.fields.items():
             self.gui_params[name] = page.number_field(
                 name, name, unit, lo, hi, lambda x, n=name: self.set_param(n, x)
             )
         self.gui_log: dict[str, viser.GuiSliderHandle] = {}
         for name, (lo, hi, step) in LOG_SLIDERS.items():
-            unit = LAW_FIELDS[name][0]
+            unit = self.fields.get(name, ("",))[0]
             self.gui_log[name] = h = gui.add_slider(
                 f"log10 {name}", lo, hi, step, lo, hint=f"{name} on a log scale ({unit})"
             )
@@ -73,26 +116,34 @@ class GuidancePanel:
         """The next `sync` shows the setting in use again (after an input was refused)."""
         self.shown = None
 
+    def label_of(self, controller: str) -> str:
+        """The menu entry of law `controller` (a law registered after this page: its name)."""
+        return next((k for k, c in self.menu.items() if c == controller), controller)
+
     def sync(self, s) -> bool:
         """Show the world's `Setting` if it changed; returns whether it did."""
         if s == self.shown:
             return False
         self.shown = s
+        ranges = law_ranges(s.law)
         for name, h in self.gui_params.items():
-            h.set_value(float(getattr(s, name)))
+            on = name in ranges
+            if on:
+                unit, lo, hi = ranges[name]
+                h.set_range(lo, hi, unit)
+                h.set_value(param_value(s, name))
+            if h.visible != on:
+                h.visible = on
         for name, h in self.gui_log.items():
-            x = float(getattr(s, name))
-            lo, hi, _ = LOG_SLIDERS[name]
-            h.value = min(max(math.log10(x), lo), hi) if x > 0 else lo
-        label = {c: k for k, c in CONTROLLER_MENU.items()}[s.controller]
-        self.gui_controller.value = label
-        FK = s.F / s.K if s.K > 0 else math.inf
-        self.gui_setting.content = (
-            f"Setting **{s.name}**: {s.controller}, K {s.K:g} N/m, B {s.B:g} N s/m, "
-            f"H {s.H:g} s, F {s.F:g} N, T {s.T * 1e3:.4g} ms; F/K = {FK * 1e3:.3g} mm"
-        )
-        self.gui_params["F_tau"].visible = s.controller == "tl_psmc"
-        self.gui_params["F"].visible = s.controller != "tl_psmc"
+            on = name in ranges
+            if on:
+                x = param_value(s, name)
+                lo, hi, _ = LOG_SLIDERS[name]
+                h.value = min(max(math.log10(x), lo), hi) if x > 0 else lo
+            if h.visible != on:
+                h.visible = on
+        self.gui_controller.value = self.label_of(s.controller)
+        self.gui_setting.content = setting_line(s)
         return True
 
     def _on_preset(self, name: str) -> None:
@@ -108,9 +159,9 @@ class GuidancePanel:
     def _on_controller(self, event) -> None:
         if event.client is None:
             return
-        c = CONTROLLER_MENU.get(self.gui_controller.value)
+        c = self.menu.get(self.gui_controller.value)
         if c is None:
-            return self.page._unexpected("controller", self.gui_controller.value, CONTROLLER_MENU)
+            return self.page._unexpected("controller", self.gui_controller.value, self.menu)
         self.page._do(lambda w: w.set_setting(w.setting.with_(controller=c)), "controller: ")
         self.page._clear_message()
 
@@ -123,8 +174,20 @@ class GuidancePanel:
             return self.page._unexpected(f"log10 {name}", x, (f"[{lo:g}, {hi:g}]",))
         self.set_param(name, float(f"{10.0**x:.3g}"))
 
+    def _range(self, name: str) -> tuple[str, float, float] | None:
+        """(unit, low, high) of `name` under the law shown (all laws' if none is shown yet);
+        None if that law has no such parameter."""
+        if self.shown is None:
+            return self.fields.get(name)
+        return law_ranges(self.shown.law).get(name)
+
     def set_param(self, name: str, value: float) -> None:
-        unit, lo, hi, _ = LAW_FIELDS[name]
+        rng = self._range(name)
+        if rng is None:
+            law = self.shown.law
+            self.page.show_error(f"{law.label} has no parameter {name}")
+            return
+        unit, lo, hi = rng
         if not (finite(value) and lo <= value <= hi):
             self.page.show_error(f"{name} must be in [{lo:g}, {hi:g}] {unit}, got {value!r}")
             return

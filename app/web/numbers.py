@@ -114,14 +114,26 @@ class NumberField:
         self._lock = threading.RLock()
         self._typed_at: float | None = None  # when unsaved text arrived, or None
         self._text = format_number(initial) if initial is not None else ""
-        hint = (
-            hint or f"{name} in [{lo:g}, {hi:g}] {unit}: e.g. 6e4, 0.000625, 1/1600; Enter applies"
-        )
+        self._own_hint = hint is None
+        hint = hint or self._hint()
         with gui.add_form(None) as self.form:  # a form without a border: Enter commits
             self.handle = gui.add_text(label, self._text, hint=hint)
             self.message = gui.add_markdown("", visible=False)
         self.handle.on_update(self._on_text)
         self.form.on_submit(lambda _event: self.commit())
+
+    def _hint(self) -> str:
+        n, u, lo, hi = self.name, self.unit, self.lo, self.hi
+        return f"{n} in [{lo:g}, {hi:g}] {u}: e.g. 6e4, 0.000625, 1/1600; Enter applies"
+
+    def set_range(self, lo: float, hi: float, unit: str | None = None) -> None:
+        """Accept [lo, hi] (in `unit`) from now on, e.g. the range of another law's parameter."""
+        with self._lock:
+            if (lo, hi, unit or self.unit) == (self.lo, self.hi, self.unit):
+                return
+            self.lo, self.hi, self.unit = lo, hi, unit or self.unit
+            if self._own_hint:
+                self.handle.hint = self._hint()
 
     @property
     def visible(self) -> bool:

@@ -14,7 +14,7 @@ the Trial folder, the messages, the status line and the results, and hands
 the rest to one small object each:
 
     app/web/drags.py           drags on the workspace -> the hand's target
-    app/web/guidance_panel.py  Guidance: presets, controller, K B H F T (typed)
+    app/web/guidance_panel.py  Guidance: presets, the law (from the table), its parameters
     app/web/arm_panel.py       Arm (the person): preset, feed-forward, parameters
     app/web/compare_panel.py   Compare H: C0, C1, C2, C3 by one virtual person
     app/web/sound.py           the countdown's beeps and the optional force sound
@@ -43,7 +43,7 @@ import viser
 from app.realtime import compare
 from app.realtime.autopilot import carry_arm, carry_over, disengage, engage
 from app.realtime.session import Session, Snapshot
-from app.realtime.world_view import WorldView, build_world, five_bar_available
+from app.realtime.world_view import WorldView, build_world
 from app.web.arm_panel import ArmPanel
 from app.web.compare_panel import ComparePanel
 from app.web.drags import Drags
@@ -53,10 +53,12 @@ from app.web.plots import LivePlots
 from app.web.results import ResultsTable
 from app.web.sound import Sounds
 from app.web.workspace import Workspace
+from controllers.laws import LawError
 
 log = logging.getLogger(__name__)
 
-E_GAINS = {"off": 1.0, "x10": 10.0, "x100": 100.0}  # magnified view of e (device B)
+# magnified view of e on a device without joints (B, the point tool: |e| <= F/K ~ 1 mm)
+E_GAINS = {"off": 1.0, "x10": 10.0, "x100": 100.0}
 DEVICES = {"B: lightweight stylus": "B", "A: five-bar linkage": "A"}
 TASK_MENU = {"positioning": "positioning", "tracking": "tracking", "free play": "free"}
 PLOT_PERIOD = 0.1  # wall time between plot updates, s
@@ -84,6 +86,7 @@ class Page:
         self._last_plot = -math.inf
         self._last_status = -math.inf
         self._error_shown: str | None = None
+        self._law_error_shown: str | None = None  # the world's law_error last shown
         self._closed = False
         self.on_record: Callable[[bool], None] | None = None  # the Record toggle (set by serve)
         self.on_input: Callable[[], None] | None = None  # called on any input (set by serve)
@@ -129,7 +132,11 @@ class Page:
     def _report(self, fut: Future, what: str) -> None:
         exc = fut.exception() if not fut.cancelled() else None
         if exc is not None:
-            self.show_error(f"{what}{exc}" if what else str(exc))
+            message = f"{what}{exc}" if what else str(exc)
+            shown = self.guidance.shown
+            if isinstance(exc, LawError) and shown is not None:  # the world kept its law
+                message += f"; still on {shown.name} ({shown.law.label})"
+            self.show_error(message)
             self.guidance.forget()  # show the values in use again
             self.arm_panel.forget()
 
@@ -145,6 +152,19 @@ class Page:
             )
         except Exception:  # the tab may have gone away meanwhile
             log.debug("could not show error %r", message)
+
+    def show_law_error(self, message: str) -> None:
+        """The world left a law that failed mid-run: say so, in this tab."""
+        if self._closed:
+            return
+        try:
+            self.gui_message.content = f"**Law failed:** {message}"
+            self.gui_message.visible = True
+            self.client.add_notification(
+                "Guidance law failed", message, color="red", auto_close_seconds=10.0
+            )
+        except Exception:  # the tab may have gone away meanwhile
+            log.debug("could not show law error %r", message)
 
     def show_link(self, text: str, url: str) -> None:
         """A link at the top of the panel (e.g. to this tab's rerun viewer)."""
@@ -311,13 +331,13 @@ class Page:
             return self._unexpected("device", self.gui_device.value, DEVICES)
         if task is None:
             return self._unexpected("task", self.gui_task.value, TASK_MENU)
-        if device == "A" and not five_bar_available():
-            self.show_error("the five-bar device (A) is not available in this build")
-            return
         name = self.guidance.shown.name if self.guidance.shown is not None else "C2"
         name = name if name in PRESETS else "C2"
         try:  # built here, handed over whole: only the session thread touches it after
             world = build_world(device, task, name)
+        except ImportError as exc:  # e.g. the five-bar without pinocchio
+            self.show_error(f"{self.gui_device.value} is not available in this build ({exc})")
+            return
         except Exception as exc:
             self.show_error(f"change task/device: {exc}")
             return
@@ -377,7 +397,7 @@ class Page:
             self._sync_panel(v)
             self._collect_results(v)
             ws = self.workspace
-            e_gain = E_GAINS[self.gui_e_gain.value] if v.device == "B" else 1.0
+            e_gain = 1.0 if v.has_joints else E_GAINS[self.gui_e_gain.value]
             forces, trail = self.gui_forces.value, self.gui_trail.value
             ws.draw_state(snap, v, forces=forces, trail=trail, e_gain=e_gain)
             if ws.draw_compare(v.compare, wall) and v.compare is not None:
@@ -403,8 +423,12 @@ class Page:
             self._synced_autopilot = v.autopilot
             self.gui_autopilot.value = v.autopilot
         self.arm_panel.sync(v.arm_params)
-        if self.gui_e_gain.visible != (v.device == "B"):  # the magnified e: device B only
-            self.gui_e_gain.visible = v.device == "B"
+        if self.gui_e_gain.visible == v.has_joints:  # the magnified e: the point tool only
+            self.gui_e_gain.visible = not v.has_joints
+        if v.law_error != self._law_error_shown:  # a law failed mid-run (or a new setting)
+            self._law_error_shown = v.law_error
+            if v.law_error:
+                self.show_law_error(v.law_error)
 
     def _collect_results(self, v: WorldView) -> None:
         seen = self._seen_results.get(v.key, 0)
@@ -430,6 +454,8 @@ class Page:
         if phase == "countdown":
             phase = f"countdown {-v.trial_time:.1f} s"
         err = f"\n\n**Stopped:** {st.error} (press Reset)" if st.error else ""
+        if v.law_error:
+            err += f"\n\n**Law failed:** {v.law_error}"
         self.gui_status.content = (
             f"**{v.task}** (Exp. {v.experiment}, device {v.device}) · phase **{phase}**  \n"
             f"sim t {st.sim_time:.2f} s · lag {st.lag * 1e3:.1f} ms · RTF {st.rtf:.2f} · "

@@ -1,8 +1,9 @@
 """The page's live plots (viser uPlot): the robot force against its limit, and
 the proxy displacement |e| against F/K, over the last few seconds of a snapshot.
 
-On device A under the torque-limited PSMC (eq. 16) the force plot shows
-max|tau_i| against F_tau instead, and the F/K bound is not drawn.
+Under a law that limits the joint torques (`Law.limit == "F_tau"`, as the
+torque-limited PSMC of eq. 16) the force plot shows max|tau_i| against F_tau
+instead, and the F/K bound is not drawn; a law without a limit draws none.
 
 `ComparePlot`: Compare H's four reaches as the distance past the target
 along home -> target against the time since the start beep, zoomed on the
@@ -73,8 +74,9 @@ class LivePlots:
         t = keep[:, 0]
         f = np.hypot(keep[:, FIELDS.index("fx")], keep[:, FIELDS.index("fy")])
         e = np.hypot(keep[:, FIELDS.index("ex")], keep[:, FIELDS.index("ey")]) * 1e3
-        joint = s is not None and s.controller == "tl_psmc"
-        if joint != self.joint:  # eq. 16 limits the joint torques, not |f|
+        limit = s.law.limit if s is not None else None
+        joint = limit == "F_tau"
+        if joint != self.joint:  # e.g. eq. 16 limits the joint torques, not |f|
             self.joint = joint
             self.gui_plot_f.title, self.gui_plot_f.series = PLOT_F_JOINT if joint else PLOT_F
         if joint:
@@ -83,8 +85,8 @@ class LivePlots:
             F = np.full(len(t), s.F_tau)
             FK = np.full(len(t), np.nan)  # no F/K bound on e under a torque limit
         else:
-            F = np.full(len(t), s.F if s is not None else np.nan)
-            FK = np.full(len(t), s.F / s.K * 1e3 if s is not None and s.K > 0 else np.nan)
+            F = np.full(len(t), s.F if limit == "F" else np.nan)
+            FK = np.full(len(t), s.F / s.K * 1e3 if limit == "F" and s.K > 0 else np.nan)
         self.gui_plot_f.data = (t, f, F)
         self.gui_plot_e.data = (t, e, FK)
 

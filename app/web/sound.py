@@ -46,10 +46,11 @@ GO = base64.b64encode(beep_wav(1320.0, 0.25)).decode()
 
 
 def force_level(sample, setting) -> float:
-    """How hard the robot pushes, 0..1: |f| / F, or max|tau_i| / F_tau under eq. 16."""
-    if setting is None or sample is None:
+    """How hard the robot pushes, 0..1: |f| / F, or max|tau_i| / F_tau under a law
+    limiting the joint torques (eq. 16); 0 under a law without a limit."""
+    if setting is None or sample is None or setting.law.limit is None:
         return 0.0
-    if setting.controller == "tl_psmc":
+    if setting.law.limit == "F_tau":
         limit, push = setting.F_tau, max(abs(sample.tau1), abs(sample.tau2))
     else:
         limit, push = setting.F, math.hypot(sample.fx, sample.fy)
