@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 import viser
 
 from app.web.numbers import NumberField, finite
-from controllers.laws import LAWS, Law, law_fields
+from controllers.laws import LAWS, STANDARD_PARAMS, Law, law_fields
 from scenes.presets import get_setting
 
 if TYPE_CHECKING:
@@ -47,7 +47,8 @@ def controller_menu(laws: Iterable[Law] | None = None) -> dict[str, str]:
 
 def parameter_fields(laws: Iterable[Law] | None = None) -> dict[str, tuple[str, float, float]]:
     """name -> (unit, low, high) of every parameter of the laws, one entry per name
-    (the unit of the first law declaring it; the range spans all of them)."""
+    (the unit of the first law declaring it; the range spans all of them): the
+    setting's own K B H F F_tau T first, then the plug-ins' extras as met."""
     out: dict[str, tuple[str, float, float]] = {}
     for law in LAWS.values() if laws is None else laws:
         for name, unit, lo, hi in law_fields(law):
@@ -56,7 +57,8 @@ def parameter_fields(laws: Iterable[Law] | None = None) -> dict[str, tuple[str, 
                 out[name] = (u, min(lo, lo0), max(hi, hi0))
             else:
                 out[name] = (unit, lo, hi)
-    return out
+    first = [n for n in STANDARD_PARAMS if n in out]
+    return {n: out[n] for n in first + [n for n in out if n not in first]}
 
 
 def law_ranges(law: Law) -> dict[str, tuple[str, float, float]]:

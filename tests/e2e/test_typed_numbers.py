@@ -12,7 +12,6 @@ import time
 import pytest
 
 from app.web.arm_panel import ARM_FIELDS
-from app.web.guidance_panel import LAW_FIELDS
 from app.web.numbers import format_number
 from tests.support.browser import number_box, open_tab, view, wait_for
 
@@ -40,9 +39,8 @@ def _fields(tab):
     """(field, label in messages, unit, lo, hi, read the value in use)"""
     page = tab.page
     out = []
-    for name, (unit, lo, hi, _) in LAW_FIELDS.items():
-        out.append((page.guidance.gui_params[name], name, unit, lo, hi,
-                    lambda n=name: getattr(view(tab).setting, n)))  # fmt: skip
+    for name, f in page.guidance.gui_params.items():  # the law in use's range and unit
+        out.append((f, name, f.unit, f.lo, f.hi, lambda n=name: getattr(view(tab).setting, n)))
     for name, (label, unit, lo, hi, _) in ARM_FIELDS.items():
         out.append((page.arm_panel.gui_fields[name], label, unit, lo, hi,
                     lambda n=name: getattr(view(tab).arm_params, n)))  # fmt: skip
@@ -77,7 +75,7 @@ def _check(page, fields, text, meant):
 
 def test_every_numeric_field_takes_numbers_as_typed_and_refuses_the_rest(browser, demo):
     page, tab = open_tab(browser, demo)
-    fields = [f for f in _fields(tab) if f[0].visible]  # F_tau is shown on device A only
+    fields = [f for f in _fields(tab) if f[0].visible]  # PSMC's: no F_tau on device B
     assert {f[1] for f in fields} == {"K", "B", "H", "F", "T"} | {
         label for label, *_ in ARM_FIELDS.values()
     }
