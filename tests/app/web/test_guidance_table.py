@@ -104,6 +104,8 @@ def test_a_plug_in_law_is_in_the_menu_with_its_parameters_and_runs(plugged):
     assert "spring with a gain G" in g.gui_controller.options
     assert set(g.gui_params) == {"K", "B", "H", "F", "F_tau", "T", "G"}
     assert _shown_fields(page) == {"K", "B", "H", "F", "T"}  # PSMC's (device B, C2)
+    with connect(server.port) as other:  # every tab's menu has it
+        assert "spring with a gain G" in server.tabs[_tab(server, other)].page.guidance.menu
     # the menu, as the dropdown sends it
     gui_update(ws, g.gui_controller._impl.uuid, "spring with a gain G")
     until(lambda: tab.session.call(lambda w: w.setting.controller) == "gain_spring", what="law")
