@@ -104,9 +104,3 @@ def build_world(device: str, task: str, setting: str | object = "C2", seed: int 
 
 
 _SERIAL = itertools.count(1)
-
-
-def five_bar_available() -> bool:
-    import importlib.util
-
-    return importlib.util.find_spec("scenes.fivebar") is not None

@@ -5,11 +5,17 @@ law in use. A real server and a raw websocket client (no browser)."""
 
 from __future__ import annotations
 
+import argparse
 import math
+import signal
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
 from app.cli.serve import add_parser, main
+from app.telemetry.viewer import free_port
 from app.web.guidance_panel import controller_menu, parameter_fields, setting_line
 from app.web.server import DemoServer
 from app.web.sound import force_level
@@ -19,6 +25,8 @@ from scenes.sample import Sample
 from tests.support.laws import GAIN_LAW, LATER_LAW, RAISES_LAW, registered
 from tests.support.raw_client import become_a_tab, connect, drain, gui_update
 from tests.support.waiting import until
+
+ROOT = str(Path(__file__).resolve().parents[3])
 
 
 def test_the_menu_is_the_table_of_laws_by_label():
@@ -171,8 +179,6 @@ def test_a_law_that_fails_mid_run_falls_back_and_the_tab_says_so(plugged):
 
 
 def test_serve_law_is_repeatable_and_a_bad_one_exits_2_before_anything_starts(capsys):
-    import argparse
-
     parser = argparse.ArgumentParser()
     add_parser(parser.add_subparsers(dest="command"))
     args = parser.parse_args(["serve", "--law", "a.b:LAW", "--law", "x/y.py:LAW"])
@@ -191,3 +197,30 @@ def test_serve_law_is_repeatable_and_a_bad_one_exits_2_before_anything_starts(ca
         assert len(lines) == 1 and lines[0].startswith("haptic-guide serve: error: "), err
         assert why in lines[0]
     assert "raises" not in LAWS
+
+
+def test_serve_with_a_students_law_starts_and_a_bad_law_stops_it_first():
+    cmd = [sys.executable, "-m", "app.cli.serve", "--rerun", "off", "--port"]
+    spring = "examples/spring_law.py:LAW"
+    bad = subprocess.run([*cmd, "0", "--law", spring, "--law", "examples/spring_law.py:X"],
+                         cwd=ROOT, capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert bad.returncode == 2 and bad.stdout == ""
+    assert bad.stderr.strip().splitlines() == [
+        "haptic-guide serve: error: examples/spring_law.py has no attribute 'X'; "
+        "the laws it defines: LAW"
+    ]
+    proc = subprocess.Popen(
+        [*cmd, str(free_port()), "--law", spring],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        until(lambda: "haptic-guide: open" in proc.stdout.readline(), 30, "the URL")
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=15) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
