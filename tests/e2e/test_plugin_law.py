@@ -12,7 +12,8 @@ import math
 import pytest
 
 from app.telemetry.viewer import free_port
-from controllers.laws import LAWS, load_law, unregister_law
+from controllers import LAWS, load_law
+from controllers.plugins import unregister_law
 from tests.support.browser import number_box, open_tab, view, wait_for
 from tests.support.laws import FAIL_AFTER
 

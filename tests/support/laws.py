@@ -15,7 +15,7 @@ import contextlib
 from dataclasses import dataclass
 
 from controllers import Law, check_params, clip_norm, param, register_law
-from controllers.laws import unregister_law
+from controllers.plugins import unregister_law
 
 NAN = float("nan")
 FAIL_AFTER = 200  # LATER_LAW's samples before its step raises (1/8 s at 1600 Hz)
