@@ -111,9 +111,10 @@ _NOISE_BLOCK = 4096
 class VirtualParticipant:
     """A driver `participant(world)` (see the module docstring for the model).
 
-    Reads only: world.t, world.task (phase, trial_time, home, targets, target,
-    geometry), world.device.position() (seen with a delay) and
-    world.device.name (to grip device A or B as a person would). Writes only
+    Reads only: world.t, world.T (its sample interval), world.task (phase,
+    trial_time, home, targets, target, geometry), world.device.position()
+    (seen with a delay) and world.device.name (to grip device A or B as a
+    person would). Writes only
     world.hand (grab, set_target, params). `submovements` counts the
     sub-movements of the current trial (primary + corrections).
     """
@@ -141,7 +142,6 @@ class VirtualParticipant:
         params.arm_params("B", **self.arm_choice)  # a bad choice raises here, not mid-run
         self._hand = None
         self._dt = 0.0
-        self._t_prev = math.nan
         self._noise: list[float] = []
         self._ni = 0
         self._nx = self._ny = 0.0
@@ -169,6 +169,14 @@ class VirtualParticipant:
         self._buf.clear()
         self.submovements = 0
 
+    def _set_step(self, dt: float) -> None:
+        """The per-step constants for the world's sample interval dt (s)."""
+        self._dt = dt
+        a = math.exp(-dt / self.params.noise_time)
+        self._ou_a, self._ou_b = a, math.sqrt(1.0 - a * a)
+        self._nv = int(round(self.params.visual_delay / dt))  # visual delay, samples
+        self._nw = max(1, int(round(SPEED_WINDOW / dt)))  # speed window, samples
+
     def _unit_noise(self) -> tuple[float, float]:
         """Next step of a unit-variance Ornstein-Uhlenbeck pair (correlation time tau_o)."""
         i = self._ni
@@ -193,18 +201,11 @@ class VirtualParticipant:
             hand.params = self.params.arm_params(world.device.name, **self.arm_choice)
             self._hand = hand
         t = world.t
-        if self._dt <= 0.0:
-            if self._t_prev == self._t_prev and t > self._t_prev:
-                self._dt = dt = t - self._t_prev
-                a = math.exp(-dt / self.params.noise_time)
-                self._ou_a, self._ou_b = a, math.sqrt(1.0 - a * a)
-                self._nv = int(round(self.params.visual_delay / dt))
-                self._nw = max(1, int(round(SPEED_WINDOW / dt)))
-            else:
-                self._t_prev = t
-                if not hand.gripping:
-                    hand.grab(task.home)
-                return
+        if self._dt <= 0.0:  # the first sample: take the world's step T, grip at home
+            self._set_step(world.T)
+            if not hand.gripping:
+                hand.grab(task.home)
+            return
         if not hand.gripping:
             hand.grab(task.home)
         beep = getattr(task, "t_beep", math.inf)

@@ -21,7 +21,7 @@ from scenes.world import make_world
 
 # What a participant may see of the world; anything else raises.
 ALLOWED = {
-    "world": {"t", "task", "hand", "device"},
+    "world": {"t", "T", "task", "hand", "device"},
     "task": {"phase", "trial_time", "targets", "target", "home", "geometry", "t_beep"},
     "device": {"position", "name"},
 }
