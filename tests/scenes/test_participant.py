@@ -92,7 +92,8 @@ def test_takes_no_controller_or_setting_argument():
     from scenes import participant as mod
 
     src = inspect.getsource(mod)
-    for name in (".setting", "controller_for", "world.state", "world._params", "world.T"):
+    # world.T is allowed: the sample interval, the same for every setting of a device.
+    for name in (".setting", "controller_for", "world.state", "world._params", ".law"):
         assert name not in src
 
 
