@@ -209,13 +209,17 @@ def test_settings_and_limits_come_from_the_law_table_not_from_names():
     from app.telemetry.entries import infer_has_tau
     from app.telemetry.plots import limits_of
     from controllers import load_law
+    from controllers.plugins import unregister_law
 
     load_law("examples/spring_law.py:LAW")
-    b = make_world("III", "C2")
-    b.set_setting(b.setting.with_(controller="spring", name="spring"))
-    s = settings_of(b)
+    try:
+        b = make_world("III", "C2")
+        b.set_setting(b.setting.with_(controller="spring", name="spring"))
+        s = settings_of(b)
+        assert limits_of(s)[:2] == (1.0, -1.0)  # the spring limits |f| to F
+    finally:
+        unregister_law("spring")  # the table as the other tests expect it
     assert s["controller"] == "spring" and s["F"] == 1.0 and s["joints"] == 0
-    assert limits_of(s)[:2] == (1.0, -1.0)  # the spring limits |f| to F
     assert infer_has_tau(s) is False
     a = make_world("I", "C2")
     sa = settings_of(a)
