@@ -68,7 +68,11 @@ def sliding_force(
     py: float,
 ) -> tuple[float, float]:
     """f*(k) of eq. 11 (unsaturated), shared by the Cartesian and torque-limited laws."""
-    gx, gy = error_difference(s, pdx, pdy, px, py)
+    if s.primed:  # `error_difference`, inlined: the world's hot path (bench: 0.25 us a call)
+        gx = (pdx - s.pdx) - (px - s.px)
+        gy = (pdy - s.pdy) - (py - s.py)
+    else:
+        gx = gy = 0.0
     sx = (pdx - px) + H * gx / T
     sy = (pdy - py) + H * gy / T
     a = (B + K * T) / (H + T)
