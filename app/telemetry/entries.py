@@ -42,3 +42,19 @@ def fmt(v: object) -> str:
 def settings_markdown(settings: Mapping[str, object]) -> str:
     rows = "\n".join(f"| {k} | {fmt(v)} |" for k, v in settings.items())
     return f"### Session settings\n\n| setting | value |\n|---|---|\n{rows}\n"
+
+
+def settings_changes(
+    old: Mapping[str, object] | None, new: Mapping[str, object]
+) -> dict[str, object]:
+    """What differs from old to new (keys gone map to None); every key when old is None."""
+    changed = {k: v for k, v in new.items() if old is None or old.get(k) != v}
+    changed.update({k: None for k in (old or {}) if k not in new})
+    return changed
+
+
+def changes_text(old: Mapping[str, object], changed: Mapping[str, object]) -> str:
+    """One line for the text log: `settings: K 200 -> 300, ...`."""
+    return "settings: " + ", ".join(
+        f"{k} {fmt(old.get(k))} -> {fmt(v)}" for k, v in changed.items()
+    )

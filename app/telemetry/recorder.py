@@ -26,19 +26,22 @@ import numpy as np
 import rerun as rr
 
 from app.telemetry.blueprint import make_blueprint
-from app.telemetry.columns import Times, scalars
-from app.telemetry.entries import any_values, fmt, infer_has_tau, settings_markdown
+from app.telemetry.entries import (
+    any_values,
+    changes_text,
+    infer_has_tau,
+    settings_changes,
+    settings_markdown,
+)
 from app.telemetry.plots import NO_LIMITS, STYLES, limits_of, styles
 from app.telemetry.schema import (
     COLUMN,
-    SATURATED,
-    SIGNAL_COLUMNS,
     TAU,
     TAU_COLUMNS,
-    TIMELINE,
     sim_time_ns,
 )
 from app.telemetry.streams import Stream, open_streams
+from app.telemetry.trials import TrialMarks, trial_entries
 from app.telemetry.viewer import (
     ViewerProcess,
     shared_web_viewer,
@@ -58,6 +61,18 @@ FILE_FLUSH_ROWS = 1600  # without a live viewer: bigger chunks, smaller files (1
 MAX_BUFFER_ROWS = 16000  # with a flusher thread: send inline only past 10 s at 1600 Hz
 
 _T, _SAT = COLUMN["t"], COLUMN["saturated"]
+
+
+def _check_options(live: str, flush_interval_s: float | None, **counts: int) -> None:
+    """ValueError unless live is a LIVE_MODE, each count an integer >= 1 and the flush
+    interval > 0 s (or None)."""
+    if live not in LIVE_MODES:
+        raise ValueError(f"live must be one of {LIVE_MODES}, got {live!r}")
+    for name, n in counts.items():
+        if not (isinstance(n, int) and n >= 1):
+            raise ValueError(f"{name} must be an integer >= 1, got {n!r}")
+    if flush_interval_s is not None and not (0 < flush_interval_s < math.inf):
+        raise ValueError(f"flush_interval_s must be > 0 s or None, got {flush_interval_s!r}")
 
 
 class Telemetry:
@@ -105,17 +120,13 @@ class Telemetry:
         application_id: str = APPLICATION_ID,
         recording_id: str | None = None,
     ) -> None:
-        if live not in LIVE_MODES:
-            raise ValueError(f"live must be one of {LIVE_MODES}, got {live!r}")
-        for name, n in (
-            ("flush_rows", flush_rows),
-            ("file_flush_rows", file_flush_rows),
-            ("file_every", file_every),
-        ):
-            if not (isinstance(n, int) and n >= 1):
-                raise ValueError(f"{name} must be an integer >= 1, got {n!r}")
-        if flush_interval_s is not None and not (0 < flush_interval_s < math.inf):
-            raise ValueError(f"flush_interval_s must be > 0 s or None, got {flush_interval_s!r}")
+        _check_options(
+            live,
+            flush_interval_s,
+            flush_rows=flush_rows,
+            file_flush_rows=file_flush_rows,
+            file_every=file_every,
+        )
         self.path = Path(record) if record is not None else None
         self.live = live
         self.viewer_url: str | None = None
@@ -128,8 +139,7 @@ class Telemetry:
         self._limits = NO_LIMITS
         self._offset_ns = 0  # added to world time on the timeline (see `rebase`)
         self._last_ns: int | None = None  # timeline time of the newest sample queued
-        self._open_trial: int | str | None = None  # the trial started and not yet ended
-        self._trials = 0  # the highest trial number marked
+        self._marks = TrialMarks(self._lock, self._mark_trial)
         self._closed = False
         self._flusher: threading.Thread | None = None
         self._stop_flusher = threading.Event()
@@ -156,12 +166,7 @@ class Telemetry:
             else min((s.batch_rows for s in self._streams), default=MAX_BUFFER_ROWS)
         )
         if self.enabled:
-            if blueprint:
-                bp = make_blueprint(has_tau=self._has_tau is not False, live=True)
-                for s in self._streams:
-                    s.rec.send_blueprint(bp, make_active=True, make_default=True)
-            for path, style in styles(plots=self._plots, tau=bool(self._has_tau)):
-                self._log(path, style)  # names, colours, interpolation: static
+            self._log_static(blueprint=blueprint)
         if settings is not None:
             self.log_settings(settings)
         if flush_interval_s is not None and self.enabled:
@@ -169,6 +174,19 @@ class Telemetry:
                 target=self._flush_loop, args=(flush_interval_s,), name="telemetry", daemon=True
             )
             self._flusher.start()
+        self._open_viewer(live, host=host, web_port=web_port)
+
+    def _log_static(self, *, blueprint: bool) -> None:
+        """The blueprint (if asked) and the series' names, colours and interpolation."""
+        if blueprint:
+            bp = make_blueprint(has_tau=self._has_tau is not False, live=True)
+            for s in self._streams:
+                s.rec.send_blueprint(bp, make_active=True, make_default=True)
+        for path, style in styles(plots=self._plots, tau=bool(self._has_tau)):
+            self._log(path, style)  # static
+
+    def _open_viewer(self, live: str, *, host: str, web_port: int) -> None:
+        """Rerun's shared web viewer ("web") or a native viewer window ("spawn")."""
         if live == "web":
             self.viewer = shared_web_viewer(host=host, web_port=web_port)
             self.viewer_url = self.viewer.url_for(self.grpc_uri)
@@ -246,51 +264,30 @@ class Telemetry:
             return
         self._last_ns = self._t_ns(a[-1, _T])
         for s in self._streams:
-            b = a
-            if s.every > 1:
-                b = a[(-s.phase) % s.every :: s.every]
-                s.phase = (s.phase + len(a)) % s.every
-                if len(b) == 0:
-                    continue
-            s.pending.append(b)
-            s.n_pending += len(b)
+            s.queue(a)
 
     def _send_due(self, *, force: bool) -> None:
         """Send each stream's pending samples if its batch is full (or force)."""
         self._take_buffer()
         for s in self._streams:
-            if s.pending and (force or s.n_pending >= s.batch_rows):
-                a = s.pending[0] if len(s.pending) == 1 else np.concatenate(s.pending)
-                s.pending, s.n_pending = [], 0
+            a = s.take_due(force=force)
+            if a is not None:
                 self._send(s, a)
 
     def _send(self, s: Stream, a: np.ndarray) -> None:
-        send = s.rec.send_columns
         ns = sim_time_ns(a[:, _T]) + self._offset_ns
-        times = [Times(ns)]
-        for path, cols in SIGNAL_COLUMNS.items():
-            send(path, times, [scalars(a[:, cols])])
+        times = s.send_signals(a, ns)
         if self._has_tau is None:
             self._has_tau = bool(np.isfinite(a[:, TAU_COLUMNS]).any())
             if self._has_tau:
                 self._log(TAU, STYLES[TAU])
-        if self._has_tau:
-            send(TAU, times, [scalars(a[:, TAU_COLUMNS])])
-        send(SATURATED, times, [scalars(a[:, _SAT])])
-        if self._plots:
-            s.plots.send(a, ns, self._limits)
+        limits = self._limits if self._plots else None
+        s.send_rest(a, ns, times, tau=self._has_tau, limits=limits)
 
     def _log(self, path: str, *parts: object, t_ns: int | None = None) -> None:
         """rr.log to every stream: static when t_ns is None, else at sim time t_ns."""
         for s in self._streams:
-            if t_ns is None:
-                s.rec.log(path, *parts, static=True)
-                continue
-            s.rec.set_time(TIMELINE, duration=np.timedelta64(t_ns, "ns"))
-            try:
-                s.rec.log(path, *parts)
-            finally:
-                s.rec.reset_time()
+            s.log(path, *parts, t_ns=t_ns)
 
     # -- settings and trials --------------------------------------------------
 
@@ -305,8 +302,7 @@ class Telemetry:
                 return
             self._send_due(force=True)  # the samples so far ran under the old settings
             old = self._settings
-            changed = {k: v for k, v in settings.items() if old is None or old.get(k) != v}
-            changed.update({k: None for k in (old or {}) if k not in settings})
+            changed = settings_changes(old, settings)
             if old is not None and not changed:
                 return
             self._settings = settings
@@ -322,13 +318,10 @@ class Telemetry:
                 t_ns = self._t_ns(t)
             else:
                 t_ns = self._last_ns if self._last_ns is not None else 0
-            text = "settings: " + ", ".join(
-                f"{k} {fmt(old.get(k))} -> {fmt(v)}" for k, v in changed.items()
-            )
             self._log(
                 "session/changes",
                 rr.AnyValues(**values, changed=",".join(sorted(changed))),
-                rr.TextLog(text, level="INFO"),
+                rr.TextLog(changes_text(old, changed), level="INFO"),
                 doc,
                 t_ns=t_ns,
             )
@@ -342,65 +335,40 @@ class Telemetry:
         """The settings logged last (a copy), or None."""
         return dict(self._settings) if self._settings is not None else None
 
+    # The trial marks are `app.telemetry.trials.TrialMarks`, written through `_mark_trial`.
+
     def log_trial(self, result: object) -> None:
         """Mark a finished trial (a `scenes.tasks.TrialResult`) with its metrics; its
         start too unless `trial_start` already marked it."""
-        if self._open_trial is None:
-            info = {"kind": result.kind, "setting": result.setting}
-            if result.target is not None:
-                info["target"] = result.target
-            self.trial_start(result.t_start, **info)
-        self.trial_end(result.t_end, result.metrics())
+        self._marks.log_trial(result)
 
     def trial_start(self, t: float, trial: int | str | None = None, **info: object) -> int | str:
         """Mark the start of a trial at sim time t (s); trial defaults to the next
         number (1, 2, ...). Returns the trial's id."""
-        with self._lock:
-            if trial is None:
-                trial = self._trials + 1
-            if isinstance(trial, int):
-                self._trials = max(self._trials, trial)
-            self._open_trial = trial
-            self._trial_event(t, "start", trial, info)
-            return trial
+        return self._marks.start(t, trial, **info)
 
     def trial_end(
         self, t: float, metrics: Mapping[str, float] | None = None, trial: int | str | None = None
     ) -> None:
         """Mark the end of a trial (default: the open one) at sim time t (s) with its
         metrics (T and D for positioning, L for tracking)."""
-        self._close_trial(t, "end", trial, dict(metrics or {}))
+        self._marks.end(t, metrics, trial)
 
     def trial_abort(self, t: float) -> None:
         """Mark the open trial (if any) as aborted at sim time t (s)."""
-        if self._open_trial is not None:
-            self._close_trial(t, "abort", None, {})
-
-    def _close_trial(self, t: float, event: str, trial: int | str | None, info: dict) -> None:
-        with self._lock:
-            if trial is None:
-                trial = self._open_trial if self._open_trial is not None else self._trials
-            self._open_trial = None
-            self._trial_event(t, event, trial, info)
-
-    def _trial_event(self, t: float, event: str, trial: int | str, info: dict) -> None:
-        if self._closed or not self.enabled:
-            return
-        t_ns = self._t_ns(t)
-        parts = ", ".join(f"{k}={fmt(v)}" for k, v in info.items())
-        text = f"trial {trial} {event}" + (f": {parts}" if parts else "")
-        self._log(
-            "trials",
-            rr.AnyValues(event=event, trial=str(trial), **any_values(info)),
-            rr.TextLog(text, level="INFO"),
-            t_ns=t_ns,
-        )
-        self._log("trials/active", rr.Scalars([1.0 if event == "start" else 0.0]), t_ns=t_ns)
+        self._marks.abort(t)
 
     @property
     def open_trial(self) -> int | str | None:
         """The trial started and not yet ended, or None."""
-        return self._open_trial
+        return self._marks.open
+
+    def _mark_trial(self, t: float, event: str, trial: int | str, info: dict) -> None:
+        if self._closed or not self.enabled:
+            return
+        t_ns = self._t_ns(t)
+        for path, parts in trial_entries(event, trial, info):
+            self._log(path, *parts, t_ns=t_ns)
 
     # -- lifetime -------------------------------------------------------------
 

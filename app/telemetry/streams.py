@@ -14,8 +14,12 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
+from app.telemetry.columns import Times, scalars
 from app.telemetry.plots import Plots
+from app.telemetry.schema import COLUMN, SATURATED, SIGNAL_COLUMNS, TAU, TAU_COLUMNS, TIMELINE
 from app.telemetry.viewer import free_port, url_host
+
+_SAT = COLUMN["saturated"]
 
 
 class Stream:
@@ -29,6 +33,59 @@ class Stream:
         self.pending: list[np.ndarray] = []
         self.n_pending = 0
         self.plots = Plots(rec, every)
+
+    def queue(self, a: np.ndarray) -> None:
+        """Add samples (n, len(FIELDS)) to the pending batch, every `every`-th across calls."""
+        b = a
+        if self.every > 1:
+            b = a[(-self.phase) % self.every :: self.every]
+            self.phase = (self.phase + len(a)) % self.every
+            if len(b) == 0:
+                return
+        self.pending.append(b)
+        self.n_pending += len(b)
+
+    def take_due(self, *, force: bool) -> np.ndarray | None:
+        """The pending samples as one array if the batch is full (or force), else None."""
+        if not self.pending or not (force or self.n_pending >= self.batch_rows):
+            return None
+        a = self.pending[0] if len(self.pending) == 1 else np.concatenate(self.pending)
+        self.pending, self.n_pending = [], 0
+        return a
+
+    def send_signals(self, a: np.ndarray, ns: np.ndarray) -> list[Times]:
+        """send_columns of the signals at timeline ns; returns the time column for `send_rest`."""
+        times = [Times(ns)]
+        for path, cols in SIGNAL_COLUMNS.items():
+            self.rec.send_columns(path, times, [scalars(a[:, cols])])
+        return times
+
+    def send_rest(
+        self,
+        a: np.ndarray,
+        ns: np.ndarray,
+        times: list[Times],
+        *,
+        tau: bool,
+        limits: tuple[float, ...] | None,
+    ) -> None:
+        """Joint torques if tau, saturation, and the teaching plots unless limits is None."""
+        if tau:
+            self.rec.send_columns(TAU, times, [scalars(a[:, TAU_COLUMNS])])
+        self.rec.send_columns(SATURATED, times, [scalars(a[:, _SAT])])
+        if limits is not None:
+            self.plots.send(a, ns, limits)
+
+    def log(self, path: str, *parts: object, t_ns: int | None = None) -> None:
+        """rr.log: static when t_ns is None, else at sim time t_ns."""
+        if t_ns is None:
+            self.rec.log(path, *parts, static=True)
+            return
+        self.rec.set_time(TIMELINE, duration=np.timedelta64(t_ns, "ns"))
+        try:
+            self.rec.log(path, *parts)
+        finally:
+            self.rec.reset_time()
 
 
 def recording(application_id: str, recording_id: str, sink: object) -> rr.RecordingStream:
