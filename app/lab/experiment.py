@@ -25,6 +25,12 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 from app.lab.executors import map_jobs
+from app.lab.protocol import (  # noqa: F401  (the protocol's names stay importable from here)
+    device_unavailable,
+    law_settings,
+    shuffled_plan,
+    trial_plan,
+)
 
 COUNTDOWN = 0.25  # simulated countdown before each start beep, s (the paper: 3 s)
 EXPERIMENT_TIMEOUT_S = 20.0  # a trial not ended this long after its start beep is a timeout, s
@@ -44,68 +50,6 @@ CSV_FIELDS = (
     "timeout",
     "t_start",
 )
-
-
-def device_unavailable(name: str) -> str | None:
-    """Why experiment `name` cannot run here (its device is missing), or None."""
-    from scenes.presets import get_experiment
-    from scenes.world import make_device
-
-    exp = get_experiment(name)
-    try:
-        make_device(exp.device, exp.T)
-    except (ImportError, AttributeError) as exc:
-        return f"device {exp.device} is not available ({exc})"
-    return None
-
-
-def trial_plan(
-    name: str, seed: int, index: int, practice: bool = True, laws: Sequence[str] = ()
-) -> list[tuple]:
-    """(block, setting, target) of participant `index`: practice, then measured trials
-    (every setting of the paper's comparisons, then each plug-in law in `laws`)."""
-    from scenes.presets import COMPARISONS
-
-    settings = sorted({s for pair in COMPARISONS for s in pair}) + list(laws)
-    blocks = ("practice", "main") if practice else ("main",)
-    return shuffled_plan(name, settings, seed, index, 1, blocks)
-
-
-def shuffled_plan(
-    name: str,
-    settings: Sequence[str],
-    seed: int,
-    index: int,
-    stream: int,
-    blocks: Sequence[str] = ("main",),
-) -> list[tuple]:
-    """(block, setting, target) for every setting x target of experiment `name` once per
-    block, each block in its own random order from `SeedSequence([seed, index, stream])`."""
-    import numpy as np
-
-    from scenes.presets import get_experiment
-
-    exp = get_experiment(name)
-    targets = range(len(exp.geometry.targets)) if exp.task == "positioning" else (None,)
-    combos = [(s, t) for s in settings for t in targets]
-    rng = np.random.default_rng(np.random.SeedSequence([int(seed), int(index), stream]))
-    plan = []
-    for block in blocks:
-        plan += [(block, *combos[i]) for i in rng.permutation(len(combos))]
-    return plan
-
-
-def law_settings(name: str, laws: Sequence[str] = ()) -> dict | None:
-    """Experiment `name`'s table plus one setting per law in `laws` (C2's values for the
-    parameters of the same name); None when there are no laws (the table as it is)."""
-    from scenes.presets import get_experiment
-
-    if not laws:
-        return None
-    table = dict(get_experiment(name).settings)
-    for law in laws:
-        table[law] = table["C2"].with_(controller=law, name=law)
-    return table
 
 
 def overshoot(samples, home, target) -> float:
@@ -261,19 +205,10 @@ def run_experiments(
     after the law, its parameters taken from the experiment's C2 where the names
     match) in every participant's plan and compared with C2 and C0.
     """
-    from app.lab.stats import SETTINGS, summarize
     from controllers import PLUGIN_SPECS
-    from scenes.presets import COMPARISONS, get_experiment
 
     specs = tuple(PLUGIN_SPECS[law] for law in laws if law in PLUGIN_SPECS)
-    comparisons = (*COMPARISONS, *((law, b) for law in laws for b in ("C2", "C0")))
-
-    sizes = {}
-    for name in names:
-        n = get_experiment(name).participants if participants is None else int(participants)
-        if n < 1:
-            raise ValueError(f"participants must be >= 1, got {n}")
-        sizes[name] = n
+    sizes = _cohort_sizes(names, participants)
     t0 = time.perf_counter()
     jobs = []
     for name in names:
@@ -286,39 +221,75 @@ def run_experiments(
                 )
             )
     done = map_jobs(run_participant, jobs, workers=workers, scheduler=scheduler, progress=progress)
-    wall = time.perf_counter() - t0
-    out = {}
+    run = {
+        "seed": seed,
+        "practice": practice,
+        "timeout_s": timeout,
+        "wall_s": time.perf_counter() - t0,
+        "run_with": list(names),
+        "executor": "dask" if scheduler is not None else f"processes:{workers or 'auto'}",
+        "arm": arm_choice or {},
+        "laws": {law: PLUGIN_SPECS.get(law, law) for law in laws},
+    }
+    return {
+        name: _experiment_result(
+            name, [r for r in done if r.experiment == name], sizes[name], laws, run
+        )
+        for name in names
+    }
+
+
+def _cohort_sizes(names: Sequence[str], participants: int | None) -> dict[str, int]:
+    """Participants per experiment: `participants`, or each experiment's own count."""
+    from scenes.presets import get_experiment
+
+    sizes = {}
     for name in names:
-        exp = get_experiment(name)
-        results = [r for r in done if r.experiment == name]
-        n = sizes[name]
-        rows = [r for res in results for r in res.rows]
-        main = [r for r in rows if r["block"] == "main"]
-        summary = summarize(name, exp.task, main, n, seed, comparisons, (*SETTINGS, *laws))
-        sim = sum(res.sim_time for res in results)
-        out[name] = {
-            "summary": summary,
-            "task": exp.task,
-            "device": exp.device,
-            "rows": rows,
-            "participants": results,
-            "run": {
-                "experiment": name,
-                "participants": n,
-                "seed": seed,
-                "practice": practice,
-                "countdown_s": COUNTDOWN,
-                "timeout_s": timeout,
-                "timeouts": sum(res.timeouts for res in results),
-                "trials": len(main),
-                "sim_time_s": sim,
-                "wall_s": wall,
-                "run_with": list(names),
-                "cpu_s": sum(res.cpu for res in results),  # CPU time of the simulations
-                "executor": "dask" if scheduler is not None else f"processes:{workers or 'auto'}",
-                "params": [res.params for res in results],
-                "arm": arm_choice or {},
-                "laws": {law: PLUGIN_SPECS.get(law, law) for law in laws},
-            },
-        }
-    return out
+        n = get_experiment(name).participants if participants is None else int(participants)
+        if n < 1:
+            raise ValueError(f"participants must be >= 1, got {n}")
+        sizes[name] = n
+    return sizes
+
+
+def _experiment_result(
+    name: str,
+    results: list[ParticipantResult],
+    n: int,
+    laws: Sequence[str],
+    run: Mapping[str, object],
+) -> dict:
+    """One experiment's summary, rows, participants and run.json (`run`: what all share)."""
+    from app.lab.stats import SETTINGS, summarize
+    from scenes.presets import COMPARISONS, get_experiment
+
+    exp = get_experiment(name)
+    comparisons = (*COMPARISONS, *((law, b) for law in laws for b in ("C2", "C0")))
+    rows = [r for res in results for r in res.rows]
+    main = [r for r in rows if r["block"] == "main"]
+    summary = summarize(name, exp.task, main, n, run["seed"], comparisons, (*SETTINGS, *laws))
+    return {
+        "summary": summary,
+        "task": exp.task,
+        "device": exp.device,
+        "rows": rows,
+        "participants": results,
+        "run": {
+            "experiment": name,
+            "participants": n,
+            "seed": run["seed"],
+            "practice": run["practice"],
+            "countdown_s": COUNTDOWN,
+            "timeout_s": run["timeout_s"],
+            "timeouts": sum(res.timeouts for res in results),
+            "trials": len(main),
+            "sim_time_s": sum(res.sim_time for res in results),
+            "wall_s": run["wall_s"],
+            "run_with": run["run_with"],
+            "cpu_s": sum(res.cpu for res in results),  # CPU time of the simulations
+            "executor": run["executor"],
+            "params": [res.params for res in results],
+            "arm": run["arm"],
+            "laws": run["laws"],
+        },
+    }
