@@ -32,6 +32,86 @@ def _window(window_s: float) -> rrb.VisibleTimeRange:
     )
 
 
+def _show(*visible: bool) -> rr.SeriesLines:
+    return rr.SeriesLines.from_fields(visible_series=list(visible))
+
+
+def _plot(
+    name: str, contents: list[str], ranges: rrb.VisibleTimeRange | None, **kw
+) -> rrb.TimeSeriesView:
+    return rrb.TimeSeriesView(origin="/", contents=contents, name=name, time_ranges=ranges, **kw)
+
+
+def _left(ranges: rrb.VisibleTimeRange | None, has_tau: bool) -> list[rrb.TimeSeriesView]:
+    """f, e, tau (if has_tau), h and the saturation flag with the trials."""
+    # /limits holds [+F, -F, +F/K, -F/K, +F_tau, -F_tau]; /derived/norms [|f|, |e|].
+    force_limits = (
+        _show(*([False] * 6)) if has_tau else _show(True, True, False, False, False, False)
+    )
+    left = [
+        _plot(
+            "f: robot force (N), |f| <= F",
+            ["/signals/f", "/derived/norms", "/limits"],
+            ranges,
+            overrides={"/derived/norms": _show(True, False), "/limits": force_limits},
+        ),
+        _plot(
+            "e = p_s - p: proxy displacement (m), |e| <= F/K",
+            ["/signals/e", "/derived/norms", "/limits"],
+            ranges,
+            overrides={
+                "/derived/norms": _show(False, True),
+                "/limits": _show(False, False, not has_tau, not has_tau, False, False),
+            },
+        ),
+    ]
+    if has_tau:
+        left.append(
+            _plot(
+                "tau: joint torques (N m), |tau_i| <= F_tau",
+                ["/signals/tau", "/limits"],
+                ranges,
+                overrides={"/limits": _show(False, False, False, False, True, True)},
+            )
+        )
+    left += [
+        _plot("h: human force (N)", ["/signals/h"], ranges),
+        _plot(
+            "saturated (1 = force at its limit), in trial",
+            ["/signals/saturated", "/trials/active"],
+            ranges,
+            axis_y=rrb.ScalarAxis(range=(-0.1, 1.1), zoom_lock=True),
+        ),
+    ]
+    return left
+
+
+def _middle(ranges: rrb.VisibleTimeRange | None) -> list[rrb.TimeSeriesView]:
+    """p, p_s and p_d along x, and along y."""
+    positions = ["/signals/p", "/signals/p_s", "/signals/p_d"]
+    return [
+        _plot("x: p, p_s, p_d (m)", positions, ranges, overrides={p: _X for p in positions}),
+        _plot("y: p, p_s, p_d (m)", positions, ranges, overrides={p: _Y for p in positions}),
+    ]
+
+
+def _right(window_s: float) -> list:
+    """The workspace from above, then the settings and the trial log as tabs."""
+    workspace = rrb.Spatial2DView(
+        origin="/workspace",
+        name="workspace (top view): p blue, p_s orange, p_d green",
+        # the paths of the last window_s seconds (live or not); the points: the newest
+        overrides={"/workspace/paths": rrb.VisibleTimeRanges([_window(window_s)])},
+    )
+    return [
+        workspace,
+        rrb.Tabs(
+            rrb.TextDocumentView(origin="/session", contents=["/session"], name="settings"),
+            rrb.TextLogView(origin="/", contents=["/trials", "/session/changes"], name="trials"),
+        ),
+    ]
+
+
 def make_blueprint(
     *, has_tau: bool = True, live: bool = True, window_s: float = WINDOW_S
 ) -> rrb.Blueprint:
@@ -39,71 +119,11 @@ def make_blueprint(
     if window_s <= 0:
         raise ValueError(f"window_s must be > 0 s, got {window_s!r}")
     ranges = _window(window_s) if live else None
-
-    def plot(name: str, contents: list[str], **kw) -> rrb.TimeSeriesView:
-        return rrb.TimeSeriesView(
-            origin="/", contents=contents, name=name, time_ranges=ranges, **kw
-        )
-
-    def show(*visible: bool) -> rr.SeriesLines:
-        return rr.SeriesLines.from_fields(visible_series=list(visible))
-
-    # /limits holds [+F, -F, +F/K, -F/K, +F_tau, -F_tau]; /derived/norms [|f|, |e|].
-    force_limits = show(*([False] * 6)) if has_tau else show(True, True, False, False, False, False)
-    left = [
-        plot(
-            "f: robot force (N), |f| <= F",
-            ["/signals/f", "/derived/norms", "/limits"],
-            overrides={"/derived/norms": show(True, False), "/limits": force_limits},
-        ),
-        plot(
-            "e = p_s - p: proxy displacement (m), |e| <= F/K",
-            ["/signals/e", "/derived/norms", "/limits"],
-            overrides={
-                "/derived/norms": show(False, True),
-                "/limits": show(False, False, not has_tau, not has_tau, False, False),
-            },
-        ),
-    ]
-    if has_tau:
-        left.append(
-            plot(
-                "tau: joint torques (N m), |tau_i| <= F_tau",
-                ["/signals/tau", "/limits"],
-                overrides={"/limits": show(False, False, False, False, True, True)},
-            )
-        )
-    left += [
-        plot("h: human force (N)", ["/signals/h"]),
-        plot(
-            "saturated (1 = force at its limit), in trial",
-            ["/signals/saturated", "/trials/active"],
-            axis_y=rrb.ScalarAxis(range=(-0.1, 1.1), zoom_lock=True),
-        ),
-    ]
-    positions = ["/signals/p", "/signals/p_s", "/signals/p_d"]
-    middle = [
-        plot("x: p, p_s, p_d (m)", positions, overrides={p: _X for p in positions}),
-        plot("y: p, p_s, p_d (m)", positions, overrides={p: _Y for p in positions}),
-    ]
-    workspace = rrb.Spatial2DView(
-        origin="/workspace",
-        name="workspace (top view): p blue, p_s orange, p_d green",
-        # the paths of the last window_s seconds (live or not); the points: the newest
-        overrides={"/workspace/paths": rrb.VisibleTimeRanges([_window(window_s)])},
-    )
-    right = [
-        workspace,
-        rrb.Tabs(
-            rrb.TextDocumentView(origin="/session", contents=["/session"], name="settings"),
-            rrb.TextLogView(origin="/", contents=["/trials", "/session/changes"], name="trials"),
-        ),
-    ]
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Vertical(*left),
-            rrb.Vertical(*middle),
-            rrb.Vertical(*right, row_shares=[3, 1]),
+            rrb.Vertical(*_left(ranges, has_tau)),
+            rrb.Vertical(*_middle(ranges)),
+            rrb.Vertical(*_right(window_s), row_shares=[3, 1]),
             column_shares=[3, 2, 2],
         ),
         rrb.TimePanel(timeline=TIMELINE, state="expanded"),

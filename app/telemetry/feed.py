@@ -134,6 +134,75 @@ def record_session(
     return stop
 
 
+_NOT_ON_NETWORK = (
+    "Live plots in rerun: not offered on a classroom network (the rerun viewer "
+    "has no join token); use Record and `haptic-guide review` instead."
+)
+
+
+def _live_mode(server: object, args: object) -> tuple[str, str | None]:
+    """`--rerun` as a live mode, and the note for the tab when it is refused."""
+    live = {"web": "web", "spawn": "spawn", "off": "off"}[getattr(args, "rerun", "off") or "off"]
+    if live != "off" and not getattr(server, "loopback", True):
+        # rerun's viewer and gRPC server have no join token or Origin check: never
+        # open them to the network, and never link a student to their own 127.0.0.1.
+        return "off", _NOT_ON_NETWORK
+    return live, None
+
+
+class _TabRecorders:
+    """One Telemetry per browser tab: PATH.rrd for the first, PATH-2.rrd, ... after."""
+
+    def __init__(
+        self, server: object, base: Path | None, live: str, note: str | None, interval: float
+    ) -> None:
+        self._server, self._base, self._live, self._note = server, base, live, note
+        self._interval = interval
+        self._lock = threading.Lock()
+        self._open: dict[int, Telemetry] = {}
+        self._counter = itertools.count(1)
+
+    def _path(self) -> Path | None:
+        with self._lock:
+            n = next(self._counter)
+        base = self._base
+        if base is None:
+            return None
+        return base if n == 1 else base.with_name(f"{base.stem}-{n}{base.suffix}")
+
+    def on_session(self, tab: object) -> None:
+        path = self._path()
+        session = tab.session
+        server = self._server
+        scene = f"{getattr(server, 'device', '')}/{getattr(server, 'task', '')}"
+        tel = recorder_for_world(
+            session.world, path=path, scene=scene, live=self._live, flush_interval_s=self._interval
+        )
+        session.add_listener(WorldFeed(tel, lambda: session.world, scene=scene))
+        tab.telemetry = tel
+        tab.rerun_url = tel.viewer_url
+        tab.rerun_note = self._note
+        if tel.viewer is not None and tel.viewer_url:
+            tab.rerun_ready = tel.viewer.wait_ready  # the link only once the viewer answers
+        with self._lock:
+            self._open[id(tab)] = tel
+        where = ", ".join(x for x in (str(path) if path else "", tel.viewer_url or "") if x)
+        log.info("tab %s: telemetry %s", getattr(tab.client, "client_id", "?"), where)
+
+    def on_close(self, tab: object) -> None:
+        with self._lock:
+            tel = self._open.pop(id(tab), None)
+        if tel is not None:
+            tel.close()
+
+    def close_all(self) -> None:
+        with self._lock:
+            tels = list(self._open.values())
+            self._open.clear()
+        for tel in tels:
+            tel.close()
+
+
 def attach_to_server(
     server: object, args: object, *, flush_interval_s: float = 0.15
 ) -> Callable[[], None] | None:
@@ -147,61 +216,14 @@ def attach_to_server(
     SIGTERM), or None when neither option is given.
     """
     record = getattr(args, "record", None)
-    live = {"web": "web", "spawn": "spawn", "off": "off"}[getattr(args, "rerun", "off") or "off"]
-    if record is None and live == "off":
+    if record is None and (getattr(args, "rerun", "off") or "off") == "off":
         return None
-    note = None
-    if live != "off" and not getattr(server, "loopback", True):
-        # rerun's viewer and gRPC server have no join token or Origin check: never
-        # open them to the network, and never link a student to their own 127.0.0.1.
-        live = "off"
-        note = ("Live plots in rerun: not offered on a classroom network (the rerun viewer "
-                "has no join token); use Record and `haptic-guide review` instead.")  # fmt: skip
+    live, note = _live_mode(server, args)
     if record is None and live == "off":
         server.session_hooks.append(lambda tab: setattr(tab, "rerun_note", note))
         return lambda: None
     base = Path(record) if record is not None else None
-    lock = threading.Lock()
-    open_: dict[int, Telemetry] = {}
-    counter = itertools.count(1)
-
-    def on_session(tab: object) -> None:
-        with lock:
-            n = next(counter)
-        path = None
-        if base is not None:
-            path = base if n == 1 else base.with_name(f"{base.stem}-{n}{base.suffix}")
-        session = tab.session
-        world = session.world
-        scene = f"{getattr(server, 'device', '')}/{getattr(server, 'task', '')}"
-        tel = recorder_for_world(
-            world, path=path, scene=scene, live=live, flush_interval_s=flush_interval_s
-        )
-        session.add_listener(WorldFeed(tel, lambda: session.world, scene=scene))
-        tab.telemetry = tel
-        tab.rerun_url = tel.viewer_url
-        tab.rerun_note = note
-        if tel.viewer is not None and tel.viewer_url:
-            tab.rerun_ready = tel.viewer.wait_ready  # the link only once the viewer answers
-        with lock:
-            open_[id(tab)] = tel
-        where = ", ".join(x for x in (str(path) if path else "", tel.viewer_url or "") if x)
-        log.info("tab %s: telemetry %s", getattr(tab.client, "client_id", "?"), where)
-
-    def on_close(tab: object) -> None:
-        with lock:
-            tel = open_.pop(id(tab), None)
-        if tel is not None:
-            tel.close()
-
-    server.session_hooks.append(on_session)
-    server.close_hooks.append(on_close)
-
-    def close_all() -> None:
-        with lock:
-            tels = list(open_.values())
-            open_.clear()
-        for tel in tels:
-            tel.close()
-
-    return close_all
+    tabs = _TabRecorders(server, base, live, note, flush_interval_s)
+    server.session_hooks.append(tabs.on_session)
+    server.close_hooks.append(tabs.on_close)
+    return tabs.close_all
