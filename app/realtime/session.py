@@ -37,6 +37,7 @@ from typing import Any, Generic, Protocol, TypeVar
 import numpy as np
 
 from app.realtime.history import History
+from app.realtime.timing import LAG_WINDOW, RTF_WINDOW, SessionStats, Timing  # noqa: F401
 from scenes.sample import Sample
 
 log = logging.getLogger(__name__)
@@ -44,8 +45,6 @@ log = logging.getLogger(__name__)
 BATCH_PERIOD = 0.005  # wall time between batches, s
 MAX_CATCHUP = 0.1  # most sim time stepped in one batch before a re-sync, s
 HISTORY = 6.0  # sim time kept in the decimated history, s
-LAG_WINDOW = 12000  # lag samples kept for percentiles (60 s at 200 Hz)
-RTF_WINDOW = 1.0  # wall time over which the real-time factor is averaged, s
 
 
 class SteppableWorld(Protocol):
@@ -56,27 +55,6 @@ class SteppableWorld(Protocol):
 
 
 W = TypeVar("W", bound=SteppableWorld)
-
-
-@dataclass(frozen=True)
-class SessionStats:
-    """Timing of a session. Times in s.
-
-    lag: wall time minus sim time just before the last batch (how stale the
-    state was when it was brought up to date); rtf: sim time / wall time over
-    the last second; stalls: re-syncs after falling behind by more than
-    `max_catchup`; error: the last stepping error (the session pauses), or None.
-    """
-
-    sim_time: float
-    lag: float
-    lag_max: float
-    rtf: float
-    stalls: int
-    steps: int
-    batches: int
-    paused: bool
-    error: str | None
 
 
 @dataclass(frozen=True)
@@ -135,15 +113,8 @@ class Session(Generic[W]):
 
         self._paused = False
         self._error: str | None = None
-        self._stalls = 0
-        self._steps = 0
-        self._batches = 0
         self._last: Sample | None = None
-        self._lags = np.zeros(LAG_WINDOW)
-        self._n_lags = 0
-        self._lag = 0.0
-        self._lag_max = 0.0
-        self._rtf_marks: collections.deque[tuple[float, float]] = collections.deque()
+        self._timing = Timing()
         self._origin_wall: float | None = None
         self._origin_sim = 0.0
         self._origin_T = world.T
@@ -253,7 +224,7 @@ class Session(Generic[W]):
             except Exception as exc:  # a broken view must not break the session
                 view = None
                 log.debug("%s: view failed: %r", self.name, exc)
-            return Snapshot(self._last, hist, view, self._stats_locked(), self._batches)
+            return Snapshot(self._last, hist, view, self._stats_locked(), self._timing.batches)
 
     @property
     def stats(self) -> SessionStats:
@@ -263,15 +234,12 @@ class Session(Generic[W]):
     def lag_percentile(self, q: float) -> float:
         """Percentile q (0-100) of the lags of the last LAG_WINDOW batches, s."""
         with self._lock:
-            n = min(self._n_lags, LAG_WINDOW)
-            if n == 0:
-                return 0.0
-            return float(np.percentile(self._lags[:n], q))
+            return self._timing.lag_percentile(q)
 
     def lags(self) -> np.ndarray:
         """The lags of the last LAG_WINDOW batches (unordered), s."""
         with self._lock:
-            return self._lags[: min(self._n_lags, LAG_WINDOW)].copy()
+            return self._timing.lags()
 
     # ----------------------------------------------------------- the batch
 
@@ -317,7 +285,7 @@ class Session(Generic[W]):
             or self._origin_T != world.T
         ):
             self._resync(now)
-            self._rtf_marks.clear()
+            self._timing.clear_marks()
             return []
         T = world.T
         behind = (now - self._origin_wall) - (world.t - self._origin_sim)
@@ -334,43 +302,22 @@ class Session(Generic[W]):
             self._error = f"{type(exc).__name__}: {exc}"
             self._paused = True
             log.warning("%s: step failed, paused:\n%s", self.name, traceback.format_exc())
-        self._steps += len(samples)
-        self._batches += 1
-        self._record_lag(max(behind, 0.0))
+        self._timing.record_batch(len(samples), max(behind, 0.0), stalled=stalled)
         if stalled:
-            self._stalls += 1
             self._resync(now)
         if samples:
             self._last = samples[-1]
             self._history.append(samples, world.T)
-        self._rtf_marks.append((now, world.t))
-        while len(self._rtf_marks) > 2 and now - self._rtf_marks[0][0] > RTF_WINDOW:
-            self._rtf_marks.popleft()
+        self._timing.mark(now, world.t)
         return samples
 
-    def _record_lag(self, lag: float) -> None:
-        self._lag = lag
-        self._lag_max = max(self._lag_max, lag)
-        self._lags[self._n_lags % LAG_WINDOW] = lag
-        self._n_lags += 1
+    @property
+    def _lag(self) -> float:
+        """The lag before the last batch, s (benchmarks read it from a listener)."""
+        return self._timing.lag
 
     def _stats_locked(self) -> SessionStats:
-        rtf = 0.0
-        if len(self._rtf_marks) >= 2:
-            (w0, s0), (w1, s1) = self._rtf_marks[0], self._rtf_marks[-1]
-            if w1 > w0:
-                rtf = (s1 - s0) / (w1 - w0)
-        return SessionStats(
-            sim_time=self._world.t,
-            lag=self._lag,
-            lag_max=self._lag_max,
-            rtf=rtf,
-            stalls=self._stalls,
-            steps=self._steps,
-            batches=self._batches,
-            paused=self._paused,
-            error=self._error,
-        )
+        return self._timing.stats(self._world.t, paused=self._paused, error=self._error)
 
     # ----------------------------------------------------------- the thread
 
