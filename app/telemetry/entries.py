@@ -6,6 +6,7 @@ import json
 from collections.abc import Mapping
 
 import numpy as np
+import rerun as rr
 
 
 def infer_has_tau(settings: Mapping[str, object]) -> bool | None:
@@ -57,4 +58,20 @@ def changes_text(old: Mapping[str, object], changed: Mapping[str, object]) -> st
     """One line for the text log: `settings: K 200 -> 300, ...`."""
     return "settings: " + ", ".join(
         f"{k} {fmt(old.get(k))} -> {fmt(v)}" for k, v in changed.items()
+    )
+
+
+def settings_entry(
+    old: Mapping[str, object] | None, settings: Mapping[str, object], changed: Mapping[str, object]
+) -> tuple[str, tuple]:
+    """The (path, parts) logging `settings`: `session` the first time (old None), else
+    `session/changes` with what changed."""
+    values = any_values(settings)
+    doc = rr.TextDocument(settings_markdown(settings), media_type="text/markdown")
+    if old is None:
+        return "session", (rr.AnyValues(**values), doc)
+    return "session/changes", (
+        rr.AnyValues(**values, changed=",".join(sorted(changed))),
+        rr.TextLog(changes_text(old, changed), level="INFO"),
+        doc,
     )

@@ -26,13 +26,7 @@ import numpy as np
 import rerun as rr
 
 from app.telemetry.blueprint import make_blueprint
-from app.telemetry.entries import (
-    any_values,
-    changes_text,
-    infer_has_tau,
-    settings_changes,
-    settings_markdown,
-)
+from app.telemetry.entries import infer_has_tau, settings_changes, settings_entry
 from app.telemetry.plots import NO_LIMITS, STYLES, limits_of, styles
 from app.telemetry.schema import (
     COLUMN,
@@ -42,11 +36,7 @@ from app.telemetry.schema import (
 )
 from app.telemetry.streams import Stream, open_streams
 from app.telemetry.trials import TrialMarks, trial_entries
-from app.telemetry.viewer import (
-    ViewerProcess,
-    shared_web_viewer,
-    start_native_viewer,
-)
+from app.telemetry.viewer import ViewerProcess, open_viewer
 from scenes.sample import FIELDS, Sample
 
 log = logging.getLogger(__name__)
@@ -130,7 +120,7 @@ class Telemetry:
         self.path = Path(record) if record is not None else None
         self.live = live
         self.viewer_url: str | None = None
-        self.viewer: ViewerProcess | None = None
+        self.viewer: ViewerProcess | None = None  # set last, by `open_viewer`
         self._plots = bool(plots)
         self._has_tau = has_tau if has_tau is not None else infer_has_tau(settings or {})
         self._lock = threading.RLock()
@@ -174,7 +164,9 @@ class Telemetry:
                 target=self._flush_loop, args=(flush_interval_s,), name="telemetry", daemon=True
             )
             self._flusher.start()
-        self._open_viewer(live, host=host, web_port=web_port)
+        self.viewer, self.viewer_url = open_viewer(
+            live, self.grpc_uri, host=host, web_port=web_port
+        )
 
     def _log_static(self, *, blueprint: bool) -> None:
         """The blueprint (if asked) and the series' names, colours and interpolation."""
@@ -184,14 +176,6 @@ class Telemetry:
                 s.rec.send_blueprint(bp, make_active=True, make_default=True)
         for path, style in styles(plots=self._plots, tau=bool(self._has_tau)):
             self._log(path, style)  # static
-
-    def _open_viewer(self, live: str, *, host: str, web_port: int) -> None:
-        """Rerun's shared web viewer ("web") or a native viewer window ("spawn")."""
-        if live == "web":
-            self.viewer = shared_web_viewer(host=host, web_port=web_port)
-            self.viewer_url = self.viewer.url_for(self.grpc_uri)
-        elif live == "spawn":
-            self.viewer = start_native_viewer(self.grpc_uri)
 
     @property
     def buffered(self) -> int:
@@ -309,22 +293,15 @@ class Telemetry:
             self._limits = limits_of(settings)
             if not self.enabled:
                 return
-            values = any_values(settings)
-            doc = rr.TextDocument(settings_markdown(settings), media_type="text/markdown")
+            path, parts = settings_entry(old, settings, changed)
             if old is None:
-                self._log("session", rr.AnyValues(**values), doc)
+                self._log(path, *parts)
                 return
             if t is not None:
                 t_ns = self._t_ns(t)
             else:
                 t_ns = self._last_ns if self._last_ns is not None else 0
-            self._log(
-                "session/changes",
-                rr.AnyValues(**values, changed=",".join(sorted(changed))),
-                rr.TextLog(changes_text(old, changed), level="INFO"),
-                doc,
-                t_ns=t_ns,
-            )
+            self._log(path, *parts, t_ns=t_ns)
             if self._plots:
                 for s in self._streams:
                     if s.plots.limits_sent:

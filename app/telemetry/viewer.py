@@ -183,3 +183,16 @@ def stop_shared_web_viewers() -> None:
         _shared.clear()
     for viewer in viewers:
         viewer.stop()
+
+
+def open_viewer(
+    live: str, grpc_uri: str | None, *, host: str, web_port: int
+) -> tuple[ViewerProcess | None, str | None]:
+    """The viewer for live mode `live` and its link: rerun's shared web viewer ("web"),
+    a native viewer window ("spawn", no link), or none."""
+    if live == "web":
+        viewer = shared_web_viewer(host=host, web_port=web_port)
+        return viewer, viewer.url_for(grpc_uri)
+    if live == "spawn":
+        return start_native_viewer(grpc_uri), None
+    return None, None
