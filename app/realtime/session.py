@@ -23,7 +23,6 @@ knows about viser or the world's internals: the world needs `step()`, `t` and
 
 from __future__ import annotations
 
-import collections
 import logging
 import math
 import threading
@@ -36,6 +35,7 @@ from typing import Any, Generic, Protocol, TypeVar
 
 import numpy as np
 
+from app.realtime.commands import Commands
 from app.realtime.history import History
 from app.realtime.timing import LAG_WINDOW, RTF_WINDOW, SessionStats, Timing  # noqa: F401
 from scenes.sample import Sample
@@ -106,7 +106,7 @@ class Session(Generic[W]):
         self._sleep = sleep
 
         self._lock = threading.Lock()
-        self._commands: collections.deque[tuple[Callable[[W], Any], Future]] = collections.deque()
+        self._commands: Commands[W] = Commands()
         self._listeners: list[Callable[[list[Sample]], None]] = []
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
@@ -135,10 +135,7 @@ class Session(Generic[W]):
         if self._thread is not None and self._thread is not threading.current_thread():
             self._thread.join(timeout)
         with self._lock:
-            while self._commands:
-                _, fut = self._commands.popleft()
-                if not fut.done():
-                    fut.set_exception(RuntimeError(f"{self.name} stopped"))
+            self._commands.fail_all(RuntimeError(f"{self.name} stopped"))
 
     @property
     def running(self) -> bool:
@@ -157,12 +154,11 @@ class Session(Generic[W]):
 
         Returns a Future with its result or exception. Commands run in order.
         """
-        fut: Future = Future()
         if self._stop.is_set():
+            fut: Future = Future()
             fut.set_exception(RuntimeError(f"{self.name} stopped"))
             return fut
-        self._commands.append((fn, fut))
-        return fut
+        return self._commands.add(fn)
 
     def call(self, fn: Callable[[W], Any], timeout: float = 2.0) -> Any:
         """`submit(fn)` and wait for its result (raises what fn raised).
@@ -262,14 +258,7 @@ class Session(Generic[W]):
         return samples
 
     def _apply_commands(self) -> None:
-        while self._commands:
-            fn, fut = self._commands.popleft()
-            if not fut.set_running_or_notify_cancel():
-                continue
-            try:
-                fut.set_result(fn(self._world))
-            except BaseException as exc:  # reported to the caller, never fatal here
-                fut.set_exception(exc)
+        self._commands.run(lambda: self._world)
 
     def _resync(self, now: float) -> None:
         self._origin_wall = now
