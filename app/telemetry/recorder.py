@@ -160,10 +160,7 @@ class Telemetry:
         if settings is not None:
             self.log_settings(settings)
         if flush_interval_s is not None and self.enabled:
-            self._flusher = threading.Thread(
-                target=self._flush_loop, args=(flush_interval_s,), name="telemetry", daemon=True
-            )
-            self._flusher.start()
+            self._start_flusher(flush_interval_s)
         self.viewer, self.viewer_url = open_viewer(
             live, self.grpc_uri, host=host, web_port=web_port
         )
@@ -229,6 +226,12 @@ class Telemetry:
     def _t_ns(self, t: float) -> int:
         """World time t (s) -> timeline ns (with the rebase offset)."""
         return int(sim_time_ns(t)) + self._offset_ns
+
+    def _start_flusher(self, interval: float) -> None:
+        self._flusher = threading.Thread(
+            target=self._flush_loop, args=(interval,), name="telemetry", daemon=True
+        )
+        self._flusher.start()
 
     def _flush_loop(self, interval: float) -> None:
         while not self._stop_flusher.wait(interval):
