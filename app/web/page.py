@@ -9,16 +9,21 @@ times a second, inside `client.atomic()`.
 
 The page is the workspace (app/web/workspace.py: the paper's screen seen
 from above, with the forces, proxy and hand drawn) beside the panel; what it
-reads of a world is a `WorldView` (app/realtime/world_view.py). `Page` keeps
-the Trial folder, the messages, the status line and the results, and hands
-the rest to one small object each:
+reads of a world is a `WorldView` (app/realtime/world_view.py). `Page` builds
+the panel in order, dispatches commands (`_do`) and redraws (`refresh`); it
+hands everything else to one small object each:
 
+    app/web/messages.py        the error, link and note lines at the top
+    app/web/status_line.py     the status line
+    app/web/trial_panel.py     Trial: start, reset, pause, autopilot, task, device, Record
     app/web/drags.py           drags on the workspace -> the hand's target
     app/web/guidance_panel.py  Guidance: presets, the law (from the table), its parameters
     app/web/arm_panel.py       Arm (the person): preset, feed-forward, parameters
     app/web/compare_panel.py   Compare H: C0, C1, C2, C3 by one virtual person
     app/web/sound.py           the countdown's beeps and the optional force sound
+    app/web/view_panel.py      View: trail, forces, magnified e, force sound
     app/web/plots.py           the live plots and the Compare H plot
+    app/web/results_panel.py   Results: the table, Export CSV, Clear
 
 "Autopilot (virtual participant)" hands the grip to a virtual participant
 (app/realtime/autopilot.py) that also starts trial after trial, for a demonstration
@@ -41,35 +46,30 @@ from concurrent.futures import Future
 import viser
 
 from app.realtime import compare
-from app.realtime.autopilot import carry_arm, carry_over, disengage, engage
 from app.realtime.session import Session, Snapshot
-from app.realtime.world_view import WorldView, build_world
+from app.realtime.world_view import WorldView
 from app.web.arm_panel import ArmPanel
 from app.web.compare_panel import ComparePanel
 from app.web.drags import Drags
-from app.web.guidance_panel import PRESETS, GuidancePanel
+from app.web.guidance_panel import GuidancePanel
+from app.web.messages import Messages
 from app.web.numbers import NumberField
 from app.web.plots import LivePlots
 from app.web.results import ResultsTable
+from app.web.results_panel import ResultsPanel
 from app.web.sound import Sounds
+from app.web.status_line import StatusLine
+from app.web.trial_panel import DEVICES, TASK_MENU, TrialPanel
+from app.web.view_panel import E_GAINS, ViewPanel
 from app.web.workspace import Workspace
 from controllers.laws import LawError
 
+__all__ = ["DEVICES", "E_GAINS", "TASK_MENU", "Page"]
+
 log = logging.getLogger(__name__)
 
-# magnified view of e on a device without joints (B, the point tool: |e| <= F/K ~ 1 mm)
-E_GAINS = {"off": 1.0, "x10": 10.0, "x100": 100.0}
-DEVICES = {"B: lightweight stylus": "B", "A: five-bar linkage": "A"}
-TASK_MENU = {"positioning": "positioning", "tracking": "tracking", "free play": "free"}
 PLOT_PERIOD = 0.1  # wall time between plot updates, s
 IDLE_PLOT_PERIOD = 1.0  # the same while nothing moves, s
-STATUS_PERIOD = 0.25  # wall time between status-line updates, s
-
-
-# ----------------------------------------------------------------- helpers
-
-
-# ----------------------------------------------------------------- the page
 
 
 class Page:
@@ -79,13 +79,9 @@ class Page:
         self.client = client
         self.session = session
         self.results = ResultsTable()
-        self._seen_results: dict[int, int] = {}  # world key -> results counted
         self._world_key: int | None = None
         self._view: WorldView | None = None
-        self._synced_autopilot = False
         self._last_plot = -math.inf
-        self._last_status = -math.inf
-        self._error_shown: str | None = None
         self._law_error_shown: str | None = None  # the world's law_error last shown
         self._closed = False
         self.on_record: Callable[[bool], None] | None = None  # the Record toggle (set by serve)
@@ -111,6 +107,48 @@ class Page:
         field.handle.on_update(lambda e: self.touch() if e.client is not None else None)
         self.number_fields.append(field)
         return field
+
+    # ----------------------------------------------------------- panel
+
+    def _build_panel(self) -> None:
+        gui = self.client.gui
+        gui.configure_theme(control_width="medium", show_logo=False)
+        gui.main_panel.dock_right()  # beside the workspace, not over it
+        self.messages = Messages(self.client)
+        self.status = StatusLine(gui)
+        with gui.add_folder("Trial"):
+            self.trial = TrialPanel(self)
+        self.trial.connect()
+        with gui.add_folder("Compare H"):
+            self.compare_panel = ComparePanel(self)
+        with gui.add_folder("Guidance"):
+            self.guidance = GuidancePanel(self)
+        with gui.add_folder("Arm (the person)"):
+            self.arm_panel = ArmPanel(self)
+        with gui.add_folder("View"):
+            self.view = ViewPanel(gui)
+        with gui.add_folder("Live plots"):
+            self.plots = LivePlots(gui)
+        with gui.add_folder("Results"):
+            self.results_panel = ResultsPanel(self, self.results)
+        self.gui_audio = gui.add_html("")
+        self.sounds = Sounds(self.gui_audio)
+        # the handles other code and the tests reach through the page
+        self.gui_message = self.messages.gui_message
+        self.gui_link = self.messages.gui_link
+        self.gui_note = self.messages.gui_note
+        self.gui_status = self.status.gui_status
+        t = self.trial
+        self.gui_start, self.gui_reset, self.gui_pause = t.gui_start, t.gui_reset, t.gui_pause
+        self.gui_autopilot, self.gui_task, self.gui_device = (
+            t.gui_autopilot,
+            t.gui_task,
+            t.gui_device,
+        )
+        self.gui_record, self.gui_recording = t.gui_record, t.gui_recording
+        self.gui_trail, self.gui_forces = self.view.gui_trail, self.view.gui_forces
+        self.gui_e_gain, self.gui_sound = self.view.gui_e_gain, self.view.gui_sound
+        self.gui_results = self.results_panel.gui_results
 
     # ----------------------------------------------------------- commands
 
@@ -140,173 +178,6 @@ class Page:
             self.guidance.forget()  # show the values in use again
             self.arm_panel.forget()
 
-    def show_error(self, message: str) -> None:
-        """A visible message that changes nothing else."""
-        if self._closed:
-            return
-        try:
-            self.gui_message.content = f"**Not applied:** {message}"
-            self.gui_message.visible = True
-            self.client.add_notification(
-                "Input not applied", message, color="red", auto_close_seconds=6.0
-            )
-        except Exception:  # the tab may have gone away meanwhile
-            log.debug("could not show error %r", message)
-
-    def show_law_error(self, message: str) -> None:
-        """The world left a law that failed mid-run: say so, in this tab."""
-        if self._closed:
-            return
-        try:
-            self.gui_message.content = f"**Law failed:** {message}"
-            self.gui_message.visible = True
-            self.client.add_notification(
-                "Guidance law failed", message, color="red", auto_close_seconds=10.0
-            )
-        except Exception:  # the tab may have gone away meanwhile
-            log.debug("could not show law error %r", message)
-
-    def show_link(self, text: str, url: str) -> None:
-        """A link at the top of the panel (e.g. to this tab's rerun viewer)."""
-        self.gui_link.content = f"[{text}]({url})"
-        self.gui_link.visible = True
-
-    def show_note(self, markdown: str) -> None:
-        """A line at the top of the panel (why there is no link, an idle pause, ...)."""
-        if self._closed:
-            return
-        self.gui_note.content = markdown
-        self.gui_note.visible = True
-
-    def show_recording(self, text: str) -> None:
-        """The line under the Record toggle ("Recording to ...", "Saved ...")."""
-        if self._closed:
-            return
-        self.gui_recording.content = text
-        self.gui_recording.visible = True
-
-    def record_failed(self, message: str) -> None:
-        """Recording could not start (or end): a visible message, the toggle back off."""
-        self.show_error(message)
-        if self._closed:
-            return
-        self.gui_recording.content = f"**Not recording:** {message}"
-        self.gui_recording.visible = True
-        self.gui_record.value = False
-
-    def record_stopped(self, message: str) -> None:
-        """A cap closed the recording: say why and where, the toggle back off."""
-        if self._closed:
-            return
-        self.gui_recording.content = f"**Recording stopped:** {message}"
-        self.gui_recording.visible = True
-        self.gui_record.value = False
-        try:
-            self.client.add_notification("Recording stopped", message, color="yellow")
-        except Exception:
-            log.debug("could not notify %r", message)
-
-    def _clear_message(self) -> None:
-        self.gui_message.visible = False
-
-    def _new_world(self, v: WorldView, first: bool) -> None:
-        """A new world: its geometry, and its task and device in the panel."""
-        self.gui_task.value = {k: n for n, k in TASK_MENU.items()}[v.task]
-        self.gui_device.value = {k: n for n, k in DEVICES.items()}[v.device]
-        self.workspace.draw_geometry(v, first)
-
-    # ----------------------------------------------------------- panel
-
-    def _build_panel(self) -> None:
-        gui = self.client.gui
-        gui.configure_theme(control_width="medium", show_logo=False)
-        gui.main_panel.dock_right()  # beside the workspace, not over it
-        self.gui_message = gui.add_markdown("", visible=False)
-        self.gui_link = gui.add_markdown("", visible=False)
-        self.gui_note = gui.add_markdown("", visible=False)
-        self.gui_status = gui.add_markdown("starting...")
-
-        with gui.add_folder("Trial"):
-            self.gui_start = gui.add_button("Start trial", color="green")
-            self.gui_reset = gui.add_button("Reset")
-            self.gui_pause = gui.add_checkbox("Pause", False)
-            self.gui_autopilot = gui.add_checkbox(
-                "Autopilot (virtual participant)",
-                False,
-                hint="a virtual participant moves the handle and runs trial after trial; "
-                "a drag takes over",
-            )
-            self.gui_task = gui.add_dropdown("Task", tuple(TASK_MENU), initial_value="positioning")
-            self.gui_device = gui.add_dropdown("Device", tuple(DEVICES))
-            self.gui_record = gui.add_checkbox(
-                "Record (.rrd)",
-                False,
-                hint="write this tab's session, settings and trials to a new timestamped "
-                ".rrd in the recordings folder (serve --recordings DIR)",
-            )
-            self.gui_recording = gui.add_markdown("", visible=False)
-        self.gui_start.on_click(lambda e: self._do(lambda w: w.start_trial(), "start trial: "))
-        self.gui_reset.on_click(lambda e: self._reset())
-        self.gui_pause.on_update(self._on_pause)
-        self.gui_autopilot.on_update(self._on_autopilot)
-        self.gui_record.on_update(self._on_record)
-        self.gui_task.on_update(self._on_world_choice)
-        self.gui_device.on_update(self._on_world_choice)
-
-        with gui.add_folder("Compare H"):
-            self.compare_panel = ComparePanel(self)
-
-        with gui.add_folder("Guidance"):
-            self.guidance = GuidancePanel(self)
-
-        with gui.add_folder("Arm (the person)"):
-            self.arm_panel = ArmPanel(self)
-
-        with gui.add_folder("View"):
-            self.gui_trail = gui.add_checkbox("Show trail", True)
-            self.gui_forces = gui.add_checkbox(
-                "Show forces, proxy, pointer, hand",
-                True,
-                hint="black cross: the pointer (your intention); grey ring: your hand; "
-                "blue dot: the tool; purple: the proxy",
-            )
-            self.gui_e_gain = gui.add_dropdown(
-                "Magnify e (device B)",
-                tuple(E_GAINS),
-                hint="draw the proxy at p + gain e (|e| <= F/K = 1.25 mm): the physics "
-                "is unchanged",
-            )
-            self.gui_sound = gui.add_checkbox(
-                "Force sound",
-                False,
-                hint="pitch and loudness follow the robot force |f| / F",
-            )
-            gui.add_markdown(
-                "**+** pointer · grey ring hand · blue dot tool · purple proxy · "
-                "orange robot force f · green hand force h"
-            )
-        with gui.add_folder("Live plots"):
-            self.plots = LivePlots(gui)
-
-        with gui.add_folder("Results"):
-            self.gui_results = gui.add_markdown(self.results.markdown())
-            self.gui_export = gui.add_button("Export CSV")
-            self.gui_clear = gui.add_button("Clear results")
-        self.gui_export.on_click(lambda e: self._export())
-        self.gui_clear.on_click(lambda e: self._clear_results())
-
-        self.gui_audio = gui.add_html("")
-        self.sounds = Sounds(self.gui_audio)
-
-    # ----------------------------------------------------------- callbacks (thin)
-
-    def _reset(self) -> None:
-        self.session.clear_error()
-        self.session.pause(False)
-        self.gui_pause.value = False
-        self._do(lambda w: w.reset(), "reset: ")
-        self._clear_message()
-
     def _unexpected(self, control: str, value: object, choices) -> None:
         """A value no control of this page can send (a crafted client): say so in
         this tab only, log one line, and show the values in use again."""
@@ -316,71 +187,53 @@ class Page:
         self._world_key = None  # the next refresh shows the task and device in use again
         self.guidance.forget()
 
-    def _on_pause(self, event) -> None:
-        if event.client is None:
-            return
-        self.touch()
-        self.session.pause(bool(self.gui_pause.value))
-
     def _on_world_choice(self, event) -> None:
-        if event.client is None:
+        self.trial.on_world_choice(event)
+
+    # ----------------------------------------------------------- messages
+
+    def show_error(self, message: str) -> None:
+        """A visible message that changes nothing else."""
+        self.messages.error(message)
+
+    def show_law_error(self, message: str) -> None:
+        """The world left a law that failed mid-run: say so, in this tab."""
+        self.messages.law_error(message)
+
+    def show_link(self, text: str, url: str) -> None:
+        """A link at the top of the panel (e.g. to this tab's rerun viewer)."""
+        self.messages.link(text, url)
+
+    def show_note(self, markdown: str) -> None:
+        """A line at the top of the panel (why there is no link, an idle pause, ...)."""
+        self.messages.note(markdown)
+
+    def _clear_message(self) -> None:
+        self.messages.clear()
+
+    def show_recording(self, text: str) -> None:
+        """The line under the Record toggle ("Recording to ...", "Saved ...")."""
+        if not self._closed:
+            self.trial.show_recording(text)
+
+    def record_failed(self, message: str) -> None:
+        """Recording could not start (or end): a visible message, the toggle back off."""
+        self.show_error(message)
+        if not self._closed:
+            self.trial.record_off(f"**Not recording:** {message}")
+
+    def record_stopped(self, message: str) -> None:
+        """A cap closed the recording: say why and where, the toggle back off."""
+        if self._closed:
             return
-        device = DEVICES.get(self.gui_device.value)
-        task = TASK_MENU.get(self.gui_task.value)
-        if device is None:
-            return self._unexpected("device", self.gui_device.value, DEVICES)
-        if task is None:
-            return self._unexpected("task", self.gui_task.value, TASK_MENU)
-        name = self.guidance.shown.name if self.guidance.shown is not None else "C2"
-        name = name if name in PRESETS else "C2"
-        try:  # built here, handed over whole: only the session thread touches it after
-            world = build_world(device, task, name)
-        except ImportError as exc:  # e.g. the five-bar without pinocchio
-            self.show_error(f"{self.gui_device.value} is not available in this build ({exc})")
-            return
-        except Exception as exc:
-            self.show_error(f"change task/device: {exc}")
-            return
-        session = self.session
-
-        def swap(old) -> None:
-            carry_arm(old, world)  # the person's arm, with the new device's grip
-            carry_over(old, world)  # the autopilot, if on, stays on
-            session.replace_world(world)
-
-        self._do(swap, "change task/device: ")
-        self._clear_message()
-
-    def _on_autopilot(self, event) -> None:
-        if event.client is None:
-            return  # our own sync from the session
-        on = self.gui_autopilot.value
-        self._do(engage if on else disengage, "autopilot: ")
-        self._clear_message()
-
-    def _on_record(self, event) -> None:
-        if event.client is None:
-            return  # our own reset after a failure
-        self.touch()
-        if self.on_record is None:
-            self.show_error("recording is not available here")
-            return
-        self.on_record(self.gui_record.value)  # only sets: the recorder's thread opens the file
-        self._clear_message()
-
-    def _export(self) -> None:
-        self.touch()
-        data = self.results.to_csv().encode()
-        self.client.send_file_download("haptic-guide-results.csv", data, save_immediately=True)
-
-    def _clear_results(self) -> None:
-        self.results.clear()
-        self.gui_results.content = self.results.markdown()
+        self.trial.record_off(f"**Recording stopped:** {message}")
+        self.messages.notify("Recording stopped", message, color="yellow")
 
     # ----------------------------------------------------------- refresh
 
     def close(self) -> None:
         self._closed = True
+        self.messages.closed = True
 
     def refresh(self, snap: Snapshot, wall: float) -> None:
         """Redraw from a snapshot (call 30-60 times a second, any thread)."""
@@ -390,22 +243,20 @@ class Page:
         self._view = v
         with self.client.atomic():
             if v.key != self._world_key:
-                self._new_world(v, first=self._world_key is None)
+                self.trial.show_world(v)
+                self.workspace.draw_geometry(v, self._world_key is None)
                 self._world_key = v.key
                 self.sounds.new_world()
-            self.workspace.apply_camera()
-            self._sync_panel(v)
-            self._collect_results(v)
             ws = self.workspace
-            e_gain = 1.0 if v.has_joints else E_GAINS[self.gui_e_gain.value]
+            ws.apply_camera()
+            self._sync_panel(v)
+            self.results_panel.collect(v)
             forces, trail = self.gui_forces.value, self.gui_trail.value
-            ws.draw_state(snap, v, forces=forces, trail=trail, e_gain=e_gain)
+            ws.draw_state(snap, v, forces=forces, trail=trail, e_gain=self.view.e_gain(v))
             if ws.draw_compare(v.compare, wall) and v.compare is not None:
                 self.compare_panel.plot.draw(v.compare, v.compare.rate)
             self.compare_panel.draw_table(v.compare)
-            if wall - self._last_status >= STATUS_PERIOD:
-                self._last_status = wall
-                self._draw_status(snap, v)
+            self.status.draw(snap, v, wall)
             ws.show_countdown(self.sounds.countdown(v.phase, v.trial_time, wall))
             if self.gui_sound.value:
                 self.sounds.force(snap.sample, self.guidance.shown, wall)
@@ -417,48 +268,13 @@ class Page:
         self.client.flush()  # send now, not at the next 1/60 s message window
 
     def _sync_panel(self, v: WorldView) -> None:
+        """Copy the session's state into the widgets (each panel guards its own echo)."""
         if self.guidance.sync(v.setting):
             self.workspace.redraw()  # the proxy shown or not, ...
-        if v.autopilot != self._synced_autopilot:
-            self._synced_autopilot = v.autopilot
-            self.gui_autopilot.value = v.autopilot
+        self.trial.sync_autopilot(v.autopilot)
         self.arm_panel.sync(v.arm_params)
-        if self.gui_e_gain.visible == v.has_joints:  # the magnified e: the point tool only
-            self.gui_e_gain.visible = not v.has_joints
+        self.view.sync(v)
         if v.law_error != self._law_error_shown:  # a law failed mid-run (or a new setting)
             self._law_error_shown = v.law_error
             if v.law_error:
                 self.show_law_error(v.law_error)
-
-    def _collect_results(self, v: WorldView) -> None:
-        seen = self._seen_results.get(v.key, 0)
-        if len(v.results) > seen:
-            for r in v.results[seen:]:
-                if compare.is_compare_trial(r):
-                    continue  # in the Compare H table, not here
-                row = self.results.add(v.experiment, r)
-                text = ", ".join(
-                    f"{k} = {val:.3g} {u}"
-                    for k, val, u in (("T", row.T, "s"), ("D", row.D, "m"), ("L", row.L, ""))
-                    if val is not None
-                )
-                self.client.add_notification(
-                    f"Trial {row.n} done ({row.setting})", text, auto_close_seconds=8.0
-                )
-            self._seen_results[v.key] = len(v.results)
-            self.gui_results.content = self.results.markdown()
-
-    def _draw_status(self, snap: Snapshot, v: WorldView) -> None:
-        st = snap.stats
-        phase = v.phase
-        if phase == "countdown":
-            phase = f"countdown {-v.trial_time:.1f} s"
-        err = f"\n\n**Stopped:** {st.error} (press Reset)" if st.error else ""
-        if v.law_error:
-            err += f"\n\n**Law failed:** {v.law_error}"
-        self.gui_status.content = (
-            f"**{v.task}** (Exp. {v.experiment}, device {v.device}) · phase **{phase}**  \n"
-            f"sim t {st.sim_time:.2f} s · lag {st.lag * 1e3:.1f} ms · RTF {st.rtf:.2f} · "
-            f"stalls {st.stalls}{' · **paused**' if st.paused else ''}"
-            f"{' · **autopilot**' if v.autopilot else ''}{err}"
-        )

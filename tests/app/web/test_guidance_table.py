@@ -229,14 +229,14 @@ def test_serve_with_a_students_law_starts_and_a_bad_law_stops_it_first():
 def test_a_device_missing_from_the_build_is_said_and_the_world_stays(plugged, monkeypatch):
     """No pinocchio: building the five-bar fails to import; the page says so (it asks
     the build, not the device's name) and the session runs on with device B."""
-    import app.web.page
+    import app.web.trial_panel
 
     def no_five_bar(device, task, setting="C2", seed=0):
         raise ModuleNotFoundError("No module named 'pinocchio'")
 
     server, ws, cid = plugged
     tab = server.tabs[cid]
-    monkeypatch.setattr(app.web.page, "build_world", no_five_bar)
+    monkeypatch.setattr(app.web.trial_panel, "build_world", no_five_bar)
     gui_update(ws, tab.page.gui_device._impl.uuid, "A: five-bar linkage")
     until(lambda: "not available in this build" in tab.page.gui_message.content, what="msg")
     assert "A: five-bar linkage is not available in this build" in tab.page.gui_message.content

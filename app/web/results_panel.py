@@ -1,0 +1,61 @@
+"""The page's "Results" folder: the table of this tab's trials, Export CSV, Clear.
+
+Rows come from the world's results as they arrive (`collect`, every refresh);
+each finished trial also shows a notification with its T, D or L. The
+Compare H trials are left to the Compare H table (app/web/compare_panel.py).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from app.realtime import compare
+from app.realtime.world_view import WorldView
+from app.web.results import ResultsTable
+
+if TYPE_CHECKING:
+    from app.web.page import Page
+
+
+class ResultsPanel:
+    """The Results controls of one page (built inside its open GUI folder)."""
+
+    def __init__(self, page: Page, results: ResultsTable) -> None:
+        self.page = page
+        self.results = results
+        self._seen: dict[int, int] = {}  # world key -> results counted
+        gui = page.client.gui
+        self.gui_results = gui.add_markdown(results.markdown())
+        self.gui_export = gui.add_button("Export CSV")
+        self.gui_clear = gui.add_button("Clear results")
+        self.gui_export.on_click(lambda e: self.export())
+        self.gui_clear.on_click(lambda e: self.clear())
+
+    def export(self) -> None:
+        self.page.touch()
+        data = self.results.to_csv().encode()
+        self.page.client.send_file_download("haptic-guide-results.csv", data, save_immediately=True)
+
+    def clear(self) -> None:
+        self.results.clear()
+        self.gui_results.content = self.results.markdown()
+
+    def collect(self, v: WorldView) -> None:
+        """The world's new results into the table, each with a notification."""
+        seen = self._seen.get(v.key, 0)
+        if len(v.results) <= seen:
+            return
+        for r in v.results[seen:]:
+            if compare.is_compare_trial(r):
+                continue  # in the Compare H table, not here
+            row = self.results.add(v.experiment, r)
+            text = ", ".join(
+                f"{k} = {val:.3g} {u}"
+                for k, val, u in (("T", row.T, "s"), ("D", row.D, "m"), ("L", row.L, ""))
+                if val is not None
+            )
+            self.page.client.add_notification(
+                f"Trial {row.n} done ({row.setting})", text, auto_close_seconds=8.0
+            )
+        self._seen[v.key] = len(v.results)
+        self.gui_results.content = self.results.markdown()

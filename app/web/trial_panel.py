@@ -1,0 +1,148 @@
+"""The page's "Trial" folder: start, reset, pause, autopilot, task, device, Record.
+
+Callbacks only queue commands on the tab's session through the page
+(`Page._do`). A change of task or device builds the new world here and hands
+it over whole; only the session thread touches it after. The Record toggle
+calls `Page.on_record` (set by app/web/tab.py); the line under it says what
+the recorder did.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import TYPE_CHECKING
+
+from app.realtime.autopilot import carry_arm, carry_over, disengage, engage
+from app.realtime.world_view import WorldView, build_world
+from app.web.guidance_panel import PRESETS
+
+if TYPE_CHECKING:
+    from app.web.page import Page
+
+log = logging.getLogger(__name__)
+
+DEVICES = {"B: lightweight stylus": "B", "A: five-bar linkage": "A"}
+TASK_MENU = {"positioning": "positioning", "tracking": "tracking", "free play": "free"}
+
+
+class TrialPanel:
+    """The Trial controls of one page (built inside its open GUI folder)."""
+
+    def __init__(self, page: Page) -> None:
+        self.page = page
+        gui = page.client.gui
+        self.gui_start = gui.add_button("Start trial", color="green")
+        self.gui_reset = gui.add_button("Reset")
+        self.gui_pause = gui.add_checkbox("Pause", False)
+        self.gui_autopilot = gui.add_checkbox(
+            "Autopilot (virtual participant)",
+            False,
+            hint="a virtual participant moves the handle and runs trial after trial; "
+            "a drag takes over",
+        )
+        self.gui_task = gui.add_dropdown("Task", tuple(TASK_MENU), initial_value="positioning")
+        self.gui_device = gui.add_dropdown("Device", tuple(DEVICES))
+        self.gui_record = gui.add_checkbox(
+            "Record (.rrd)",
+            False,
+            hint="write this tab's session, settings and trials to a new timestamped "
+            ".rrd in the recordings folder (serve --recordings DIR)",
+        )
+        self.gui_recording = gui.add_markdown("", visible=False)
+        self._synced_autopilot = False  # the autopilot value last copied from the session
+
+    def connect(self) -> None:
+        """Wire the callbacks (after the page has all its panels)."""
+        page = self.page
+        self.gui_start.on_click(lambda e: page._do(lambda w: w.start_trial(), "start trial: "))
+        self.gui_reset.on_click(lambda e: self.reset())
+        self.gui_pause.on_update(self.on_pause)
+        self.gui_autopilot.on_update(self.on_autopilot)
+        self.gui_record.on_update(self.on_record)
+        self.gui_task.on_update(self.on_world_choice)
+        self.gui_device.on_update(self.on_world_choice)
+
+    # ----------------------------------------------------------- from the session
+
+    def show_world(self, v: WorldView) -> None:
+        """A new world: its task and device in the menus."""
+        self.gui_task.value = {k: n for n, k in TASK_MENU.items()}[v.task]
+        self.gui_device.value = {k: n for n, k in DEVICES.items()}[v.device]
+
+    def sync_autopilot(self, on: bool) -> None:
+        if on != self._synced_autopilot:
+            self._synced_autopilot = on
+            self.gui_autopilot.value = on
+
+    def show_recording(self, text: str) -> None:
+        self.gui_recording.content = text
+        self.gui_recording.visible = True
+
+    def record_off(self, text: str) -> None:
+        """The line under the toggle says why, the toggle back off."""
+        self.show_recording(text)
+        self.gui_record.value = False
+
+    # ----------------------------------------------------------- callbacks (thin)
+
+    def reset(self) -> None:
+        page = self.page
+        page.session.clear_error()
+        page.session.pause(False)
+        self.gui_pause.value = False
+        page._do(lambda w: w.reset(), "reset: ")
+        page._clear_message()
+
+    def on_pause(self, event) -> None:
+        if event.client is None:
+            return
+        self.page.touch()
+        self.page.session.pause(bool(self.gui_pause.value))
+
+    def on_world_choice(self, event) -> None:
+        if event.client is None:
+            return
+        page = self.page
+        device = DEVICES.get(self.gui_device.value)
+        task = TASK_MENU.get(self.gui_task.value)
+        if device is None:
+            return page._unexpected("device", self.gui_device.value, DEVICES)
+        if task is None:
+            return page._unexpected("task", self.gui_task.value, TASK_MENU)
+        name = page.guidance.shown.name if page.guidance.shown is not None else "C2"
+        name = name if name in PRESETS else "C2"
+        try:  # built here, handed over whole: only the session thread touches it after
+            world = build_world(device, task, name)
+        except ImportError as exc:  # e.g. the five-bar without pinocchio
+            page.show_error(f"{self.gui_device.value} is not available in this build ({exc})")
+            return
+        except Exception as exc:
+            page.show_error(f"change task/device: {exc}")
+            return
+        session = page.session
+
+        def swap(old) -> None:
+            carry_arm(old, world)  # the person's arm, with the new device's grip
+            carry_over(old, world)  # the autopilot, if on, stays on
+            session.replace_world(world)
+
+        page._do(swap, "change task/device: ")
+        page._clear_message()
+
+    def on_autopilot(self, event) -> None:
+        if event.client is None:
+            return  # our own sync from the session
+        on = self.gui_autopilot.value
+        self.page._do(engage if on else disengage, "autopilot: ")
+        self.page._clear_message()
+
+    def on_record(self, event) -> None:
+        if event.client is None:
+            return  # our own reset after a failure
+        page = self.page
+        page.touch()
+        if page.on_record is None:
+            page.show_error("recording is not available here")
+            return
+        page.on_record(self.gui_record.value)  # only sets: the recorder's thread opens the file
+        page._clear_message()
