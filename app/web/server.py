@@ -34,10 +34,8 @@ import asyncio
 import itertools
 import logging
 import os
-import sys
 import threading
 import time
-import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -46,7 +44,7 @@ from app.web.capacity import (
     Limits,
     minutes,
 )
-from app.web.quiet_log import quiet_bad_messages
+from app.web.startup import quiet_serving, start_page_server
 from app.web.tab import DEFAULT_RECORDINGS, TabApp
 from app.web.tab_record import DEFAULT_BUDGET_BYTES, DEFAULT_MAX_BYTES
 
@@ -55,7 +53,6 @@ if TYPE_CHECKING:  # viser is imported when serving, not when the CLI parses arg
 
 log = logging.getLogger(__name__)
 
-SWITCH_INTERVAL = 0.001  # GIL switch interval while serving, s
 # --scene NAME -> (device, task)
 SCENES = {
     "positioning": ("B", "positioning"),
@@ -94,33 +91,19 @@ class DemoServer:
         max_recording_bytes: int = DEFAULT_MAX_BYTES,
         recordings_budget_bytes: int = DEFAULT_BUDGET_BYTES,
     ) -> None:
-        from app.realtime.world_view import build_world, view_of
-        from app.web.front_door import FrontDoor, is_loopback, new_token, start_viser
-        from app.web.workspace import CAMERA_FOV, camera_height, workspace_frame
-        from scenes.presets import experiment_for, get_setting
+        from app.web.front_door import FrontDoor, is_loopback, new_token
 
-        if scene not in SCENES:
-            raise ValueError(f"unknown scene {scene!r}; choose one of {tuple(SCENES)}")
-        self.device, self.task = SCENES[scene]
-        get_setting(self.device, setting, experiment_for(self.device, self.task))  # validate
+        self.device, self.task = _scene(scene, setting)
         self.setting = setting
         self.limits = limits or Limits()
-        for name, n in (("max_recording_bytes", max_recording_bytes),
-                        ("recordings_budget_bytes", recordings_budget_bytes)):  # fmt: skip
-            if not (isinstance(n, int) and n > 0):
-                raise ValueError(f"{name} must be > 0 bytes, got {n!r}")
+        _check_bytes(max_recording_bytes=max_recording_bytes,
+                     recordings_budget_bytes=recordings_budget_bytes)  # fmt: skip
         self.max_recording_bytes = max_recording_bytes
         self.recordings_budget_bytes = recordings_budget_bytes
         # The Record toggle's folder (None: no toggle), fixed now against the current folder.
         self.recordings = Path(recordings).expanduser().absolute() if recordings else None
         self._tab_numbers = itertools.count(1)
-        # The session threads must get the GIL within ~1 ms of waking, also
-        # while a page refresh or a viser callback runs (default: 5 ms).
-        sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL))
-        # A tab that closes mid-refresh gets one last frame queued on its dead
-        # connection; viser warns, nothing is wrong.
-        warnings.filterwarnings("ignore", message="Queued a .* on a closed connection")
-        quiet_bad_messages()
+        quiet_serving()
         self.tabs: dict[int, TabApp] = {}
         self.addresses: dict[int, str | None] = {}  # client id -> address, per admitted session
         self.refused: dict[int, str] = {}  # client id -> why it got no session
@@ -134,16 +117,10 @@ class DemoServer:
         if token is None and not self.loopback:
             token = new_token()
         self.door = FrontDoor(host, token)
-        self.viser = start_viser(
-            self.door, port, next_free_port=next_free_port, label="haptic-guide", verbose=verbose
-        )
-        self.viser.scene.configure_environment_map(None)
-        (cx, cy), extent = workspace_frame(view_of(build_world(self.device, self.task, setting)))
-        cam = self.viser.initial_camera  # straight down on the first world of every tab
-        cam.up = (0.0, 1.0, 0.0)
-        cam.fov = CAMERA_FOV
-        cam.position = (cx, cy, camera_height(extent))
-        cam.look_at = (cx, cy, 0.0)
+        self.viser = start_page_server(
+            self.door, port, self.device, self.task, setting,
+            next_free_port=next_free_port, verbose=verbose,
+        )  # fmt: skip
         self.viser.on_client_connect(self._on_connect)
         self.viser.on_client_disconnect(self._disconnect)
         self._stopping = threading.Event()
@@ -313,6 +290,24 @@ class DemoServer:
                     log.exception("close hook failed")
             tab.close()
         self.viser.stop()
+
+
+def _scene(scene: str, setting: str) -> tuple[str, str]:
+    """--scene NAME -> (device, task), with the setting checked against it."""
+    from scenes.presets import experiment_for, get_setting
+
+    if scene not in SCENES:
+        raise ValueError(f"unknown scene {scene!r}; choose one of {tuple(SCENES)}")
+    device, task = SCENES[scene]
+    get_setting(device, setting, experiment_for(device, task))  # validate
+    return device, task
+
+
+def _check_bytes(**caps: int) -> None:
+    """Each recording cap must be a positive number of bytes."""
+    for name, n in caps.items():
+        if not (isinstance(n, int) and n > 0):
+            raise ValueError(f"{name} must be > 0 bytes, got {n!r}")
 
 
 def _tell(client: viser.ClientHandle, markdown: str) -> None:
