@@ -14,9 +14,10 @@ visible (pseudo-haptic feedback, Lecuyer et al. 2000): |h| / k_a and
 (`e_gain`: the proxy marker at p + gain e), and the paths of the last
 Compare H (app/realtime/compare.py), one colour per setting.
 
-`Workspace` owns the nodes of one client's scene and only draws: the page
-(app/web/page.py) registers the drag callbacks on `n_grab`, `n_floor` and
-`n_pd_grab` and calls `draw_geometry` on a new world, `draw_state` on every
+The shapes are made in app/web/shapes.py, the Compare H paths drawn by
+app/web/compare_overlay.py. `Workspace` owns the nodes of one client's scene
+and only draws: the page (app/web/page.py) registers the drag callbacks on
+`n_grab`, `n_floor` and `n_pd_grab` and calls `draw_geometry` on a new world, `draw_state` on every
 refresh, both inside `client.atomic()`.
 """
 
@@ -29,18 +30,41 @@ import viser
 
 from app.realtime.session import Snapshot
 from app.realtime.world_view import WorldView
+from app.web.compare_overlay import COMPARE_COLORS, CompareOverlay
+from app.web.shapes import (
+    ARROW_MAX,
+    CAMERA_FOV,
+    FORCE_SCALE,
+    GRID_COLORS,
+    MIN_ASPECT,
+    NONE,
+    _arrow,
+    _grid,
+    _lines,
+    _pad,
+    _polyline,
+    _ring,
+    camera_height,
+    workspace_frame,
+)
 from scenes.sample import FIELDS
 
-CAMERA_FOV = math.radians(30.0)  # vertical field of view, rad
-MIN_ASPECT = 0.8  # narrowest canvas (width / height) the initial view must fit
+__all__ = [
+    "ARROW_MAX",
+    "CAMERA_FOV",
+    "COMPARE_COLORS",
+    "FORCE_SCALE",
+    "MIN_ASPECT",
+    "Workspace",
+    "camera_height",
+    "workspace_frame",
+]
+
 GRAB_RADIUS = 0.012  # grab area around the tool dot, m (the 4 mm dot is too small for a mouse)
 TARGET_GRAB_RADIUS = 0.025  # free play: the red ring outside the tool's grab area, m
-FORCE_SCALE = 0.03  # arrow length per newton, m/N (the robot's 1 N: 3 cm)
-ARROW_MAX = 0.08  # longest arrow drawn (the hand's force is capped there), m
 ARROW_MIN = 0.004  # shorter arrows are not drawn (their head would dwarf them), m
 TRAIL_SECONDS = 2.0  # fading trail length, s
 TRAIL_STILL = 2e-4  # a trail spanning less than this is not drawn, m
-LIVE_PATH_PERIOD = 0.2  # wall time between redraws of a Compare H path as it grows, s
 BLUE, RED, ORANGE, GREEN = (30, 90, 255), (230, 30, 30), (255, 140, 0), (20, 160, 60)
 GREY, PURPLE, DARK = (120, 120, 120), (150, 60, 200), (60, 60, 60)
 BLACK = (0, 0, 0)
@@ -50,78 +74,6 @@ HAND_RADIUS = 0.0015  # the hand ring, m
 # Heights above the floor plane, m: the tool, proxy, hand and pointer ride above the
 # force arrows (their heads reach ~7 mm up), so a push along the arm never hides them.
 Z_TOOL, Z_PROXY, Z_LINES, Z_HAND, Z_POINTER = 0.008, 0.0085, 0.0088, 0.009, 0.0092
-# Compare H: one colour per setting (no guidance, too slow, appropriately slow, too fast).
-COMPARE_COLORS = {
-    "C0": (90, 90, 90),
-    "C1": (0, 160, 210),
-    "C2": (30, 170, 40),
-    "C3": (210, 0, 170),
-}
-
-
-def workspace_frame(v: WorldView) -> tuple[tuple[float, float], float]:
-    """Centre (m) and half-size (m) of the area to show for a world."""
-    pts = [v.centre, *v.targets]
-    if v.curve is not None:
-        pts += [tuple(q) for q in np.asarray(v.curve)]
-    xy = np.asarray(pts, float)
-    lo, hi = xy.min(axis=0), xy.max(axis=0)
-    mid = (lo + hi) / 2
-    half_w, half_h = (hi - lo) / 2 + 0.02
-    # Vertical half-size to show, for a canvas as narrow as MIN_ASPECT.
-    extent = max(float(half_h), float(half_w) / MIN_ASPECT, 0.12)
-    return (float(mid[0]), float(mid[1])), extent
-
-
-def camera_height(extent: float) -> float:
-    """Camera height (m) that shows +-extent vertically with CAMERA_FOV."""
-    return extent / math.tan(CAMERA_FOV / 2)
-
-
-def _ring(centre, radius: float, z: float, n: int = 48) -> np.ndarray:
-    a = np.linspace(0, 2 * np.pi, n + 1)
-    pts = np.column_stack(
-        (centre[0] + radius * np.cos(a), centre[1] + radius * np.sin(a), np.full(n + 1, z))
-    )
-    return np.stack((pts[:-1], pts[1:]), axis=1)
-
-
-def _grid_lines(half: float) -> tuple[np.ndarray, np.ndarray]:
-    """x = const and y = const lines every 1 cm over [-half, half]; True every 5 cm."""
-    n = round(half / 0.01)
-    k = np.arange(-n, n + 1)
-    c = k * 0.01
-    vert = np.stack(
-        (np.column_stack((c, -half + 0 * c, 0 * c)), np.column_stack((c, half + 0 * c, 0 * c))),
-        axis=1,
-    )
-    horiz = vert[:, :, [1, 0, 2]]
-    major = np.concatenate((k % 5 == 0, k % 5 == 0))
-    return np.concatenate((vert, horiz)).astype(np.float32), major
-
-
-def _grid(half: float) -> np.ndarray:
-    return _grid_lines(half)[0]
-
-
-def GRID_COLORS(half: float) -> np.ndarray:  # noqa: N802 (reads like the constant it is)
-    major = _grid_lines(half)[1]
-    c = np.where(major[:, None], 200, 235).astype(np.uint8)
-    return np.repeat(np.repeat(c[:, None, :], 2, axis=1), 3, axis=2)
-
-
-def _polyline(xy: np.ndarray, z: float) -> np.ndarray:
-    pts = np.column_stack((xy, np.full(len(xy), z)))
-    return np.stack((pts[:-1], pts[1:]), axis=1)
-
-
-def _arrow(start, vec, z: float) -> np.ndarray:
-    n = math.hypot(*vec)
-    k = FORCE_SCALE if n * FORCE_SCALE <= ARROW_MAX else ARROW_MAX / n
-    return np.array(
-        [[[start[0], start[1], z], [start[0] + k * vec[0], start[1] + k * vec[1], z]]],
-        dtype=np.float32,
-    )
 
 
 class Workspace:
@@ -135,61 +87,43 @@ class Workspace:
         sc = client.scene
         sc.configure_environment_map(None)
         sc.set_up_direction("+z")
+        self._add_geometry(sc)
+        self._add_moving_parts(sc)
+        self.compare = CompareOverlay(sc)  # the paths of the last Compare H
+        self._add_forces_and_labels(sc)
 
-        def lines(name: str, points, color, width: float, **kw):
-            """Line segments `width` px wide on screen."""
-            return sc.add_line_segments(
-                name, points, color, thickness=width, thickness_units="screen", **kw
-            )
-
-        def pad(name: str, radius: float, color, opacity: float, z: float, height=0.0002, **kw):
-            """A flat see-through disc that takes drags (casts and takes no shadow)."""
-            return sc.add_cylinder(
-                name,
-                radius=radius,
-                height=height,
-                color=color,
-                opacity=opacity,
-                position=(0, 0, z),
-                cast_shadow=False,
-                receive_shadow=False,
-                **kw,
-            )
-
-        none = np.zeros((1, 2, 3), np.float32)
+    def _add_geometry(self, sc: viser.SceneApi) -> None:
+        """The static parts: the grid, the centre, targets and curve."""
         # Scale: 1 cm grid lines, every 5th darker (plain lines: cheap in software WebGL).
-        self.grid = lines("/ws/grid", _grid(0.3), GRID_COLORS(0.3), 1.0)
-        self.n_centre = lines("/ws/centre", _ring((0, 0), 0.0025, 0.0), DARK, 1.5)
-        self.n_targets = lines("/ws/targets", _ring((0, 0), 0.0025, 0.0), DARK, 1.5)
-        self.n_curve = lines("/ws/curve", _ring((0, 0), 0.01, 0.0), RED, 1.5)
-        self.n_trail = lines("/ws/trail", none, BLUE, 3.0)
+        self.grid = _lines(sc, "/ws/grid", _grid(0.3), GRID_COLORS(0.3), 1.0)
+        self.n_centre = _lines(sc, "/ws/centre", _ring((0, 0), 0.0025, 0.0), DARK, 1.5)
+        self.n_targets = _lines(sc, "/ws/targets", _ring((0, 0), 0.0025, 0.0), DARK, 1.5)
+        self.n_curve = _lines(sc, "/ws/curve", _ring((0, 0), 0.01, 0.0), RED, 1.5)
+
+    def _add_moving_parts(self, sc: viser.SceneApi) -> None:
+        """The trail, p_d, the proxy, the links, the tool, the hand, pointer and arm."""
+        self.n_trail = _lines(sc, "/ws/trail", NONE, BLUE, 3.0)
         self.n_pd = sc.add_cylinder(
             "/ws/p_d", radius=0.0025, height=0.0005, color=RED, position=(0, 0, 0.001)
         )
-        self.n_coupling = lines("/ws/coupling", none, PURPLE, 2.0)
-        self.n_proxy = lines("/ws/p_s", _ring((0, 0), 0.0015, 0.0), PURPLE, 2.0)
-        self.n_links = sc.add_line_segments("/ws/links", none, GREY, thickness=0.006, visible=False)
+        self.n_coupling = _lines(sc, "/ws/coupling", NONE, PURPLE, 2.0)
+        self.n_proxy = _lines(sc, "/ws/p_s", _ring((0, 0), 0.0015, 0.0), PURPLE, 2.0)
+        self.n_links = sc.add_line_segments("/ws/links", NONE, GREY, thickness=0.006, visible=False)
         self.n_tool = sc.add_cylinder(
             "/ws/tool", radius=0.002, height=0.0005, color=BLUE, position=(0, 0, Z_TOOL)
         )
-        self.n_grab = pad("/ws/tool_grab", GRAB_RADIUS, BLUE, 0.12, 0.0015)
-        self.n_hand = lines("/ws/hand", _ring((0, 0), HAND_RADIUS, 0.0, 24), DARK, 3.0)
+        self.n_grab = _pad(sc, "/ws/tool_grab", GRAB_RADIUS, BLUE, 0.12, 0.0015)
+        self.n_hand = _lines(sc, "/ws/hand", _ring((0, 0), HAND_RADIUS, 0.0, 24), DARK, 3.0)
         self.n_hand.visible = False
-        self.n_grip = lines("/ws/grip", none, GREY, 1.0, visible=False)
+        self.n_grip = _lines(sc, "/ws/grip", NONE, GREY, 1.0, visible=False)
         a = POINTER_ARM
         cross = np.array([[[-a, 0, 0], [a, 0, 0]], [[0, -a, 0], [0, a, 0]]], np.float32)
-        self.n_pointer = lines("/ws/pointer", cross, BLACK, 3.0, visible=False)
-        self.n_arm = lines("/ws/arm", none, DARK, 1.0, visible=False)
+        self.n_pointer = _lines(sc, "/ws/pointer", cross, BLACK, 3.0, visible=False)
+        self.n_arm = _lines(sc, "/ws/arm", NONE, DARK, 1.0, visible=False)
         self.n_e_gain = sc.add_label("/ws/e_gain", "", anchor="top-left", visible=False)
-        self.n_compare = {
-            name: lines(f"/ws/compare/{name}", none, color, 3.0, visible=False)
-            for name, color in COMPARE_COLORS.items()
-        }
-        self.n_compare_label = sc.add_label(
-            "/ws/compare/label", "", anchor="center-center", font_screen_scale=1.4, visible=False
-        )
-        self._compare_drawn: tuple | None = None
-        self._live_drawn = -math.inf
+
+    def _add_forces_and_labels(self, sc: viser.SceneApi) -> None:
+        """The force arrows, the saturation and countdown labels, the drag pads."""
         arrow = {"shaft_radius": 0.0012, "head_radius": 0.0035, "head_length": 0.007}
         self.n_f = sc.add_arrows("/ws/f", np.zeros((1, 2, 3)) + 1e-4, ORANGE, **arrow)
         self.n_h = sc.add_arrows("/ws/h", np.zeros((1, 2, 3)) + 1e-4, GREEN, **arrow)
@@ -204,12 +138,13 @@ class Workspace:
             anchor="center-center",
         )
         # Free play: a ring around the tool's grab area.
-        self.n_pd_grab = pad("/ws/p_d_grab", TARGET_GRAB_RADIUS, RED, 0.08, 0.0008, visible=False)
+        self.n_pd_grab = _pad(sc, "/ws/p_d_grab", TARGET_GRAB_RADIUS, RED, 0.08, 0.0008,
+                              visible=False)  # fmt: skip
         # Under everything: a transparent floor that takes left-drags on empty
         # space, so they do not orbit the camera off the top-down view (wheel
         # zooms, right-drag pans, "Reset View" returns). A press near the tool
         # grabs it, as on the tool.
-        self.n_floor = pad("/ws/floor", 2.0, (255, 255, 255), 0.0, -0.003, height=0.0001)
+        self.n_floor = _pad(sc, "/ws/floor", 2.0, (255, 255, 255), 0.0, -0.003, height=0.0001)
 
     def redraw(self) -> None:
         """Draw the state at the next `draw_state` even if nothing moved."""
@@ -246,8 +181,7 @@ class Workspace:
         self.grid.colors = GRID_COLORS(half)
         self.grid.position = (round(cx / 0.05) * 0.05, round(cy / 0.05) * 0.05, -0.002)
         self.n_countdown.position = (cx, cy + extent - 0.015, 0.01)
-        self.n_compare_label.position = (cx, cy - extent + 0.012, 0.01)
-        self._compare_drawn = None
+        self.compare.place(cx, cy, extent)
         if first:  # the server's initial camera already shows the first world
             return
         self.set_camera((cx, cy), extent)
@@ -349,30 +283,5 @@ class Workspace:
         self.n_trail.colors = colors
 
     def draw_compare(self, c, wall: float = 0.0) -> bool:
-        """The paths of a comparison (`app.realtime.compare.CompareView`, or None: nothing); the
-        running trial's path grows every LIVE_PATH_PERIOD s of `wall` time. True if
-        anything was redrawn."""
-        key = None
-        if c is not None:
-            key = (c.serial, c.status, c.current, len(c.rows))
-        if key == self._compare_drawn and (
-            c is None or c.current is None or wall - self._live_drawn < LIVE_PATH_PERIOD
-        ):
-            return False
-        self._compare_drawn = key
-        self._live_drawn = wall
-        paths = {} if c is None else {r.setting: r.path for r in c.rows}
-        if c is not None and c.current is not None:
-            paths[c.current] = c.live
-        for name, node in self.n_compare.items():
-            xy = paths.get(name)
-            node.visible = xy is not None and len(xy) >= 2
-            if node.visible:
-                node.points = _polyline(np.asarray(xy), 0.0009).astype(np.float32)
-        self.n_compare_label.visible = c is not None and c.current is not None
-        if self.n_compare_label.visible:
-            i = c.settings.index(c.current)
-            self.n_compare_label.text = (
-                f"Compare H: {c.current}, {c.legend[i]} ({i + 1} of {len(c.settings)})"
-            )
-        return True
+        """The paths of a comparison (app/web/compare_overlay.py); True if redrawn."""
+        return self.compare.draw(c, wall)

@@ -1,0 +1,73 @@
+"""The workspace's Compare H overlay: the path of each setting, and what runs now.
+
+One line node per setting of app/realtime/compare.py (one colour each) and a
+label under the workspace; the running trial's path grows every
+LIVE_PATH_PERIOD of wall time.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import viser
+
+from app.web.shapes import NONE, _lines, _polyline
+
+LIVE_PATH_PERIOD = 0.2  # wall time between redraws of a Compare H path as it grows, s
+# Compare H: one colour per setting (no guidance, too slow, appropriately slow, too fast).
+COMPARE_COLORS = {
+    "C0": (90, 90, 90),
+    "C1": (0, 160, 210),
+    "C2": (30, 170, 40),
+    "C3": (210, 0, 170),
+}
+
+
+class CompareOverlay:
+    """The Compare H nodes of one client's workspace."""
+
+    def __init__(self, sc: viser.SceneApi) -> None:
+        self.n_compare = {
+            name: _lines(sc, f"/ws/compare/{name}", NONE, color, 3.0, visible=False)
+            for name, color in COMPARE_COLORS.items()
+        }
+        self.n_compare_label = sc.add_label(
+            "/ws/compare/label", "", anchor="center-center", font_screen_scale=1.4, visible=False
+        )
+        self._compare_drawn: tuple | None = None
+        self._live_drawn = -math.inf
+
+    def place(self, cx: float, cy: float, extent: float) -> None:
+        """A new world's frame (m): the label at its bottom, everything redrawn."""
+        self.n_compare_label.position = (cx, cy - extent + 0.012, 0.01)
+        self._compare_drawn = None
+
+    def draw(self, c, wall: float = 0.0) -> bool:
+        """The paths of a comparison (`app.realtime.compare.CompareView`, or None: nothing); the
+        running trial's path grows every LIVE_PATH_PERIOD s of `wall` time. True if
+        anything was redrawn."""
+        key = None
+        if c is not None:
+            key = (c.serial, c.status, c.current, len(c.rows))
+        if key == self._compare_drawn and (
+            c is None or c.current is None or wall - self._live_drawn < LIVE_PATH_PERIOD
+        ):
+            return False
+        self._compare_drawn = key
+        self._live_drawn = wall
+        paths = {} if c is None else {r.setting: r.path for r in c.rows}
+        if c is not None and c.current is not None:
+            paths[c.current] = c.live
+        for name, node in self.n_compare.items():
+            xy = paths.get(name)
+            node.visible = xy is not None and len(xy) >= 2
+            if node.visible:
+                node.points = _polyline(np.asarray(xy), 0.0009).astype(np.float32)
+        self.n_compare_label.visible = c is not None and c.current is not None
+        if self.n_compare_label.visible:
+            i = c.settings.index(c.current)
+            self.n_compare_label.text = (
+                f"Compare H: {c.current}, {c.legend[i]} ({i + 1} of {len(c.settings)})"
+            )
+        return True
