@@ -18,6 +18,7 @@ from app.telemetry.viewer import free_port
 from app.web.front_door import FrontDoor, PortInUse, is_loopback
 from app.web.server import DemoServer
 from tests.support.raw_client import become_a_tab, connect, drain
+from tests.support.serving import serving
 
 ROOT = str(Path(__file__).resolve().parents[3])
 
@@ -149,24 +150,10 @@ def test_a_port_in_use_is_an_error_in_process_and_exit_2_on_the_command_line():
 
 @pytest.mark.parametrize("port", ["0", "auto"])
 def test_port_0_or_auto_serve_on_a_free_port_and_print_it(port):
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "app", "serve", "--port", port, "--rerun", "off"],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
-        text=True,
-    )
-    try:
-        line = ""
-        end = time.monotonic() + 30
-        while "haptic-guide: open" not in line and time.monotonic() < end:
-            line = proc.stdout.readline()
+    with serving("--port", port, "--rerun", "off") as (_, line):
         url = line.split()[2]
         assert url.startswith("http://127.0.0.1:") and not url.endswith(":0")
         assert _status(url + "/") == 200  # the URL printed is the one served
-    finally:
-        proc.terminate()
-        proc.wait(15)
 
 
 def test_a_free_port_is_found_when_asked_for_next_free(server):

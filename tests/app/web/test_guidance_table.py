@@ -24,6 +24,7 @@ from scenes.presets import Setting, get_setting
 from scenes.sample import Sample
 from tests.support.laws import GAIN_LAW, LATER_LAW, RAISES_LAW, registered
 from tests.support.raw_client import become_a_tab, connect, drain, gui_update
+from tests.support.serving import serving
 from tests.support.waiting import until
 
 ROOT = str(Path(__file__).resolve().parents[3])
@@ -209,21 +210,10 @@ def test_serve_with_a_students_law_starts_and_a_bad_law_stops_it_first():
         "haptic-guide serve: error: examples/spring_law.py has no attribute 'X'; "
         "the laws it defines: LAW"
     ]
-    proc = subprocess.Popen(
-        [*cmd, str(free_port()), "--law", spring],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    try:
-        until(lambda: "haptic-guide: open" in proc.stdout.readline(), 30, "the URL")
+    with serving("--rerun", "off", "--port", str(free_port()), "--law", spring) as (proc, line):
+        assert line, "the URL"
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=15) == 0
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
 
 
 def test_a_device_missing_from_the_build_is_said_and_the_world_stays(plugged, monkeypatch):

@@ -8,9 +8,6 @@ import csv
 import io
 import math
 import signal
-import subprocess
-import sys
-import time
 import urllib.request
 import wave
 from pathlib import Path
@@ -27,6 +24,7 @@ from app.web.server import SCENES, DemoServer
 from app.web.sound import beep_wav
 from app.web.workspace import workspace_frame
 from scenes.presets import experiment_for
+from tests.support.serving import serving
 
 ROOT = str(Path(__file__).resolve().parents[3])
 
@@ -55,27 +53,12 @@ def test_bad_scene_or_setting_is_a_clear_error():
 
 def test_serve_prints_the_url_serves_the_page_and_stops_on_sigterm():
     port = free_port()
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "app.cli.serve", "--port", str(port)],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    try:
-        line = ""
-        end = time.monotonic() + 30
-        while "haptic-guide: open" not in line and time.monotonic() < end:
-            line = proc.stdout.readline()
+    with serving("--port", str(port)) as (proc, line):
         assert f"http://127.0.0.1:{port}" in line
         with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10) as r:
             assert r.status == 200 and b"<html" in r.read().lower()
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=15) == 0
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
 
 
 @pytest.mark.parametrize("scene", sorted(SCENES))
