@@ -8,7 +8,7 @@ import tempfile
 import time
 
 from app.telemetry.viewer import free_port
-from tests.support.chromium import CHROMIUM, CHROMIUM_ARGS, VIEWPORT
+from benchmarks._chromium import CHROMIUM, CHROMIUM_ARGS, VIEWPORT
 
 
 @contextlib.contextmanager

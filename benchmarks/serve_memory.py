@@ -22,7 +22,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from app.web.capacity import Limits  # noqa: E402
 from app.web.server import DemoServer  # noqa: E402
-from tests.support.raw_client import become_a_tab, connect, drain  # noqa: E402
+from benchmarks._viser_client import become_a_tab, connect, drain  # noqa: E402
 
 
 def rss_mb() -> float:

@@ -1,1 +1,1 @@
-"""Helpers the tests (and benchmarks) share: no tests here."""
+"""Helpers the tests share: no tests here (benchmarks import none of it)."""

@@ -1,20 +1,7 @@
-"""Where Debian's Chromium is and how this machine must start it (design.md)."""
+"""Debian's Chromium and its arguments for the browser tests: `benchmarks._chromium`."""
 
 from __future__ import annotations
 
-CHROMIUM = "/usr/bin/chromium"
-# Headless, no sandbox (root), no network chatter (the network here is closed),
-# WebGL in software.
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-]
-VIEWPORT = {"width": 800, "height": 600}
+from benchmarks._chromium import CHROMIUM, CHROMIUM_ARGS, VIEWPORT
+
+__all__ = ["CHROMIUM", "CHROMIUM_ARGS", "VIEWPORT"]
