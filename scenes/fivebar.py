@@ -7,8 +7,9 @@ model (forward / inverse kinematics, Jacobian, tool inertia).
 
 from __future__ import annotations
 
+from .fivebar_config import FiveBarConfig
 from .fivebar_device import FiveBarDevice
-from .fivebar_kinematics import FiveBarConfig, FiveBarKinematics
+from .fivebar_kinematics import FiveBarKinematics
 
 FiveBar = FiveBarDevice
 

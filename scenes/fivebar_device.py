@@ -1,7 +1,7 @@
 """Device A as a pymunk plant: four links, five pivots, joint friction, end stops.
 
 Each body's x axis runs along its link (as the pinocchio frames of
-`fivebar_kinematics`), so a body's angle is the link's absolute angle and
+`fivebar_model`), so a body's angle is the link's absolute angle and
 `q1 = left_proximal.angle`. Body positions are centres of mass (pymunk's
 `center_of_gravity` offset is not used: it mis-tracks rotations set before
 the first step), so link points are at local (s - cog, 0). The reflected
@@ -22,7 +22,8 @@ import numpy as np
 import pymunk
 
 from ._chipmunk import lowlevel
-from .fivebar_kinematics import FiveBarConfig, FiveBarKinematics, Mat2, Vec2
+from .fivebar_config import FiveBarConfig, Mat2, Vec2
+from .fivebar_kinematics import FiveBarKinematics
 
 _cp = lowlevel(
     "cpBodyGetAngle",

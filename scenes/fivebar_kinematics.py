@@ -1,4 +1,4 @@
-"""Device A of the paper: the five-bar parallel linkage, its parameters and kinematics.
+"""Kinematics of device A, the five-bar linkage: assembly, IK, Jacobian and inertia.
 
 World frame (m, rad, counter-clockwise positive): x to the right, y away
 from the bases. The two actuated base joints sit *behind* the workspace at
@@ -12,9 +12,10 @@ Joint angles:
              link (passive elbows)
 Working mode: elbows out (left elbow left of the left base, right elbow
 right of the right base) and the tool on the far side of the elbows
-(larger y). The pinocchio model is two RZ-RZ branches, joint order
-(q1, q3, q2, q4), with one tool frame at the tip of each branch; the loop
-closes where the two tips coincide.
+(larger y). The pinocchio model (`scenes.fivebar_model`) is two RZ-RZ
+branches, joint order (q1, q3, q2, q4), with one tool frame at the tip of
+each branch; the loop closes where the two tips coincide. The numbers are
+`scenes.fivebar_config.FiveBarConfig`.
 
 The hot path (`fk`, `jacobian`) uses pure-Python floats plus two pinocchio
 frame Jacobians: numpy on 2-vectors costs microseconds per call.
@@ -23,92 +24,12 @@ frame Jacobians: numpy on 2-vectors costs microseconds per call.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
-Vec2 = tuple[float, float]
-Mat2 = tuple[tuple[float, float], tuple[float, float]]
-
-_DEG = math.pi / 180.0
-
-
-@dataclass(frozen=True)
-class FiveBarConfig:
-    """Every number of device A. SI units; angles in rad.
-
-    Geometry: the rectangle x in [-0.27, 0.27], y in [-0.23, 0.12] m (the
-    Experiment II Lissajous and both orientations of the Experiment I
-    triangle plus 2 cm) lies inside the end stops, which add 3 deg per
-    joint. Everywhere inside the stops each elbow is at least 19 deg from
-    folded or stretched (type-1 singularity) and the two distal links at
-    least 57 deg from collinear (type-2). The link lengths also set the
-    anisotropy of the tool inertia at the origin (motor inertia alone would
-    give 2.7 : 1 in x : y; the links bring it to 3.0 : 1.3).
-    """
-
-    proximal_length: float = 0.625  # L1, base joint to elbow, m
-    distal_length: float = 0.80  # L2, elbow to tool, m
-    base_spacing: float = 0.15  # d, distance between the two base joints, m
-    base_y: float = -0.55  # y_b, y of both base joints (behind the workspace), m
-
-    # Mass properties. Links are uniform rods; the grip is a point mass at
-    # the tool on the left distal link. `motor_inertia` is the reflected
-    # rotor + harmonic-drive inertia on each base joint (I_rotor * ratio^2).
-    proximal_mass: float = 0.8  # kg, each proximal link
-    distal_mass: float = 0.17  # kg, each distal link
-    tool_mass: float = 0.1  # kg, grip at the tool
-    motor_inertia: float = 0.225  # kg m^2, reflected, each actuated joint
-
-    # Static (Coulomb) friction torque of base joint i as a function of its
-    # angle: mean_i + ripple_i * cos(2 pi (q_i - q_i0) / period), where q_i0
-    # is the joint angle with the tool at the origin. Values at the origin
-    # give ~16 N at the tool to turn one joint and ~22 N for both; the torque
-    # stays above the 7 N m limit of the presets everywhere.
-    friction_mean: Vec2 = (8.4, 9.3)  # N m
-    friction_ripple: Vec2 = (-0.6, 0.8)  # N m (amplitude, signed)
-    friction_period: float = 40.0 * _DEG  # rad of joint angle
-
-    # End stops (physical, pymunk RotaryLimitJoint): base joint absolute
-    # angles and elbow relative angles, (min, max) in rad.
-    q1_limits: Vec2 = (130.0 * _DEG, 228.0 * _DEG)
-    q2_limits: Vec2 = (-48.0 * _DEG, 50.0 * _DEG)
-    q3_limits: Vec2 = (-161.0 * _DEG, -114.0 * _DEG)
-    q4_limits: Vec2 = (114.0 * _DEG, 161.0 * _DEG)
-
-    # Encoder quantization of the base joints (motor encoder 1000 lines x4
-    # behind a 100:1 harmonic drive); 0 turns quantization off.
-    encoder_resolution: float = 2.0 * math.pi / 400_000.0  # rad per count
-
-    # Pivot-joint error correction of the pymunk loop: tiny, so the closure
-    # neither drifts nor gets pulled with a spring (see design.md).
-    error_bias: float = 1e-60  # fraction of error left after 1 s
-    solver_iterations: int = 10  # pymunk Space.iterations
-
-    T: float = 0.001  # sample interval, s
-
-    def __post_init__(self) -> None:
-        for name in (
-            "proximal_length",
-            "distal_length",
-            "base_spacing",
-            "proximal_mass",
-            "distal_mass",
-            "T",
-            "friction_period",
-        ):
-            v = getattr(self, name)
-            if not (v > 0.0 and math.isfinite(v)):
-                raise ValueError(f"{name} must be finite and > 0, got {v!r}")
-        for name in ("tool_mass", "motor_inertia", "encoder_resolution"):
-            v = getattr(self, name)
-            if not (v >= 0.0 and math.isfinite(v)):
-                raise ValueError(f"{name} must be finite and >= 0, got {v!r}")
-        for name in ("q1_limits", "q2_limits", "q3_limits", "q4_limits"):
-            lo, hi = getattr(self, name)
-            if not lo < hi:
-                raise ValueError(f"{name} must be (min, max) with min < max, got {(lo, hi)!r}")
+from .fivebar_config import FiveBarConfig, Mat2, Vec2
+from .fivebar_model import build_model
 
 
 class FiveBarKinematics:
@@ -121,7 +42,7 @@ class FiveBarKinematics:
         self._ax1 = -0.5 * c.base_spacing
         self._ax2 = 0.5 * c.base_spacing
         self._ay = c.base_y
-        self.model, self.tip_frames = _build_model(c)
+        self.model, self.tip_frames = build_model(c)
         self.data = self.model.createData()
         self._world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -319,29 +240,3 @@ class FiveBarKinematics:
 
 def _wrap(a: float) -> float:
     return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
-
-
-def _rod(mass: float, length: float) -> pin.Inertia:
-    """Uniform rod along local x from the joint: COM at length/2."""
-    izz = mass * length * length / 12.0
-    return pin.Inertia(mass, np.array([0.5 * length, 0.0, 0.0]), np.diag([0.0, izz, izz]))
-
-
-def _build_model(c: FiveBarConfig) -> tuple[pin.Model, tuple[int, int]]:
-    model = pin.Model()
-    tips = []
-    for side, bx in (("left", -0.5 * c.base_spacing), ("right", 0.5 * c.base_spacing)):
-        base = pin.SE3(np.eye(3), np.array([bx, c.base_y, 0.0]))
-        ja = model.addJoint(0, pin.JointModelRZ(), base, f"{side}_base")
-        model.appendBodyToJoint(ja, _rod(c.proximal_mass, c.proximal_length), pin.SE3.Identity())
-        elbow = pin.SE3(np.eye(3), np.array([c.proximal_length, 0.0, 0.0]))
-        jp = model.addJoint(ja, pin.JointModelRZ(), elbow, f"{side}_elbow")
-        model.appendBodyToJoint(jp, _rod(c.distal_mass, c.distal_length), pin.SE3.Identity())
-        tip = pin.SE3(np.eye(3), np.array([c.distal_length, 0.0, 0.0]))
-        if side == "left" and c.tool_mass > 0.0:
-            grip = pin.Inertia(c.tool_mass, tip.translation, np.zeros((3, 3)))
-            model.appendBodyToJoint(jp, grip, pin.SE3.Identity())
-        tips.append(model.addFrame(pin.Frame(f"{side}_tip", jp, tip, pin.FrameType.OP_FRAME)))
-    # Reflected motor inertia on the actuated joints (q index 0 and 2).
-    model.armature = np.array([c.motor_inertia, 0.0, c.motor_inertia, 0.0])
-    return model, (tips[0], tips[1])
