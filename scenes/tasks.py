@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .metrics import dwell_samples, mean_log_error, path_length
-from .presets import PositioningGeometry, TrackingGeometry
+from .task_geometry import PositioningGeometry, TrackingGeometry
 
 
 @dataclass(frozen=True)

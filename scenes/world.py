@@ -22,8 +22,9 @@ from controllers.laws import Law, LawError, check_result, check_step, law_failur
 from .arm import PAGE_DEFAULT_ARM, Arm, arm_preset, arm_step
 from .device import Device
 from .point_tool import PointTool, PointToolConfig
-from .presets import EXPERIMENTS, Setting, experiment_for, get_experiment, get_setting
+from .presets import EXPERIMENTS, experiment_for, get_experiment, get_setting
 from .sample import Sample
+from .setting import Setting
 from .tasks import FreePlay, Positioning, Task, Tracking, TrialResult
 
 NAN = math.nan

@@ -13,8 +13,9 @@ from controllers import LAWS, Law, check_params, clip_norm, load_law, param
 from controllers.laws import BUILTIN, register_law
 from controllers.plugins import unregister_law
 from scenes.point_tool import PointTool
-from scenes.presets import Setting, get_setting
+from scenes.presets import get_setting
 from scenes.scripted import ScriptedHand
+from scenes.setting import Setting
 from scenes.world import make_world
 
 ROOT = Path(__file__).resolve().parents[2]

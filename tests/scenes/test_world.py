@@ -6,9 +6,10 @@ import math
 
 import pytest
 
-from scenes.presets import EXPERIMENTS, SETTING_NAMES, Setting, get_setting
+from scenes.presets import EXPERIMENTS, SETTING_NAMES, get_setting
 from scenes.sample import FIELDS, Sample, samples_to_array
 from scenes.scripted import ScriptedHand, run_trial
+from scenes.setting import Setting
 from scenes.world import make_world
 
 
