@@ -37,7 +37,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.telemetry.recorder import DEFAULT_SERVER_MEMORY_LIMIT, Telemetry  # noqa: E402
+from app.telemetry.recorder import Telemetry  # noqa: E402
+from app.telemetry.sinks import DEFAULT_SERVER_MEMORY_LIMIT, open_telemetry  # noqa: E402
 from app.telemetry.viewer import rerun_executable  # noqa: E402
 from scenes.sample import FIELDS, Sample, samples_to_array  # noqa: E402
 
@@ -109,7 +110,7 @@ def overhead(samples: list[Sample], folder: Path, repeats: int) -> dict[str, flo
     }.items():
         best = float("inf")
         for _ in range(repeats):
-            tel = Telemetry(settings=SETTINGS, **kw)
+            tel = open_telemetry(settings=SETTINGS, **kw)
             best = min(best, feed(tel, samples))
             tel.close()
         out[f"overhead_us_per_step[{name}]"] = best / len(samples) * 1e6
@@ -141,7 +142,7 @@ def size(a: np.ndarray, folder: Path, experiment: str) -> dict[str, float]:
         "batches of 1600, every 4th sample (400 Hz)": {"file_every": 4},
     }.items():
         path = folder / f"{experiment}_{len(out)}.rrd"
-        with Telemetry(record=path, settings=SETTINGS, **kw) as tel:
+        with open_telemetry(record=path, settings=SETTINGS, **kw) as tel:
             feed(tel, samples)
         out[f"rrd_MB_per_min[{experiment},{name}]"] = path.stat().st_size / 1e6
         optimized = folder / f"{experiment}_{len(out)}_opt.rrd"
@@ -181,7 +182,7 @@ def memory_case(name: str, minutes: int, limit: str) -> list[float]:
             kw["record"] = Path(tmp) / kw["record"]
         gc.collect()
         start = rss_mb()
-        tel = Telemetry(settings=SETTINGS, server_memory_limit=limit, **kw)
+        tel = open_telemetry(settings=SETTINGS, server_memory_limit=limit, **kw)
         trace = []
         for m in range(minutes):
             samples = shifted(a, m)

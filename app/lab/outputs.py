@@ -46,15 +46,15 @@ def write_outputs(folder: str | Path, result: dict) -> list[Path]:
 
 
 def write_recordings(folder: Path, result: dict) -> list[Path]:
-    """One .rrd (Contract 3, via app.telemetry.recorder) per recorded participant: its measured
+    """One .rrd (Contract 3, via app.telemetry) per recorded participant: its measured
     trials on one sim_time line, each with its setting and trial marks."""
     todo = [p for p in result["participants"] if p.recorded]
     if not todo:
         return []
     try:
-        from app.telemetry.recorder import Telemetry
+        from app.telemetry.sinks import open_telemetry
     except ImportError as exc:  # telemetry not there: everything else is written
-        print(f"no .rrd written: app.telemetry.recorder is not available ({exc})", file=sys.stderr)
+        print(f"no .rrd written: app.telemetry is not available ({exc})", file=sys.stderr)
         return []
     from scenes.presets import get_experiment
 
@@ -63,7 +63,7 @@ def write_recordings(folder: Path, result: dict) -> list[Path]:
     for p in todo:
         path = folder / f"trials_p{p.participant:02d}.rrd"
         first = exp.settings[p.recorded[0][0]]
-        with Telemetry(
+        with open_telemetry(
             record=path,
             settings=_settings(exp, first),
             has_tau=None,  # the samples tell
@@ -71,9 +71,9 @@ def write_recordings(folder: Path, result: dict) -> list[Path]:
             for k, (setting, t_start, t_end, metrics, array) in enumerate(p.recorded):
                 if k:
                     tel.log_settings(_settings(exp, exp.settings[setting]), t=float(array[0, 0]))
-                tel.trial_start(t_start, trial=k + 1, setting=setting)
-                tel.extend_array(array)
-                tel.trial_end(t_end, metrics=metrics, trial=k + 1)
+                tel.trials.start(t_start, trial=k + 1, setting=setting)
+                tel.extend(array)
+                tel.trials.end(t_end, metrics=metrics, trial=k + 1)
         paths.append(path)
     return paths
 

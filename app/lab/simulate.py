@@ -18,12 +18,12 @@ def scripted_world(experiment: str, setting: str, seed: int, arm: str, feedforwa
 
 def run_trials(world: World, trials: int, target: int | None, recorder=None) -> Iterator:
     """`trials` trials one after the other; yields each `TrialResult`, logging the
-    samples and the trial to `recorder` (a `WorldFeed`-like object) if given."""
+    samples and the trial to `recorder` (an `app.telemetry.recorder.Telemetry`) if given."""
     if trials < 1:
         raise ValueError(f"--trials must be >= 1, got {trials}")
     for _ in range(trials):
         result, samples = run_trial(world, target)
         if recorder is not None:
             recorder.extend(samples)
-            recorder.log_trial(result)
+            recorder.trials.log(result)
         yield result

@@ -1,7 +1,7 @@
 """Telemetry glue to sessions, worlds and the server: what to record and when.
 
 `settings_of` turns a world into the settings logged under `session`;
-`recorder_for_world` makes a `Telemetry` for a world; a `WorldFeed` is the
+`recorder_for_world` opens a `Telemetry` for a world; a `WorldFeed` is the
 session listener that forwards samples, setting changes and trials;
 `record_session` records a running session from now on (a Record toggle);
 `attach_to_server` gives every browser tab of `serve --record / --rerun` its own
@@ -19,6 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from app.telemetry.recorder import Telemetry
+from app.telemetry.sinks import open_telemetry
 from scenes.sample import Sample
 
 log = logging.getLogger(__name__)
@@ -50,9 +51,9 @@ def recorder_for_world(
 ) -> Telemetry:
     """A Telemetry for a world's session (its settings logged), recording to path.
 
-    Keyword arguments go to `Telemetry` (live=..., flush_interval_s=...)."""
+    Keyword arguments go to `open_telemetry` (live=..., flush_interval_s=...)."""
     has_tau = world.device.has_joints
-    return Telemetry(record=path, settings=settings_of(world, scene), has_tau=has_tau, **kw)
+    return open_telemetry(record=path, settings=settings_of(world, scene), has_tau=has_tau, **kw)
 
 
 class WorldFeed:
@@ -93,12 +94,12 @@ class WorldFeed:
             info = {"kind": task.kind, "setting": task.label}
             if getattr(task, "target", None) is not None:
                 info["target"] = task.target
-            tel.trial_start(task.t_beep, **info)
+            tel.trials.start(task.t_beep, **info)
         new = results[self._results[1] :]
         for result in new:
-            tel.log_trial(result)
+            tel.trials.log(result)
         if self._running and not running and not new:
-            tel.trial_abort(samples[-1].t)  # reset or scene change mid-trial
+            tel.trials.abort(samples[-1].t)  # reset or scene change mid-trial
         self._results = (task, len(results))
         self._running = running
 
@@ -119,10 +120,10 @@ def record_session(
 ) -> Callable[[], Path]:
     """Start recording a (running) `app.realtime.session.Session` to path now, e.g. from a
     Record toggle; returns `stop()`, which detaches, closes the file and returns
-    its path. Keyword arguments go to `Telemetry` (live=..., plots=...)."""
+    its path. Keyword arguments go to `open_telemetry` (live=..., plots=...)."""
     settings, joints = session.call(lambda w: (settings_of(w, scene), w.device.has_joints))
     kw.setdefault("flush_interval_s", 0.15)
-    tel = Telemetry(record=path, settings=settings, has_tau=joints, **kw)
+    tel = open_telemetry(record=path, settings=settings, has_tau=joints, **kw)
     feed = WorldFeed(tel, lambda: session.world, scene=scene)
     session.add_listener(feed)
 

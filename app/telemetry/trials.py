@@ -1,8 +1,8 @@
 """Trial marks: which trial is open, the next number, and the entries each mark logs.
 
-`TrialMarks` is the small state machine behind `Telemetry.trial_start`, `trial_end`,
-`trial_abort` and `log_trial`; it writes through the recorder's `write(t, event,
-trial, info)` under the recorder's lock.
+`TrialMarks` is the small state machine a `Telemetry` marks trials with
+(`tel.trials.start`, `end`, `abort`, `log`); it writes through the recorder's
+`write(t, event, trial, info)` under the recorder's lock.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ class TrialMarks:
         self.open: TrialId | None = None  # the trial started and not yet ended
         self.highest = 0  # the highest trial number marked
 
-    def log_trial(self, result: object) -> None:
+    def log(self, result: object) -> None:
         """Mark a finished trial (a `scenes.tasks.TrialResult`) with its metrics; its
         start too unless `start` already marked it."""
         if self.open is None:

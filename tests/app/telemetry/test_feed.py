@@ -33,7 +33,7 @@ def test_a_headless_trial_is_recorded_exactly(tmp_path: Path) -> None:
     try:
         result, samples = run_trial(world, target=1)
         tel.extend(samples)
-        tel.log_trial(result)
+        tel.trials.log(result)
     finally:
         tel.close()
     rows = read_back(path)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from app.telemetry.recorder import Telemetry
+from app.telemetry.sinks import open_telemetry
 from app.telemetry.viewer import start_web_viewer, stop_shared_web_viewers
 from tests.support.net import assert_loopback_only, connects, port_of, wait_for
 from tests.support.recordings import SETTINGS, read_back, series, synthetic
@@ -39,7 +39,7 @@ def blocker_on_9876():
 
 def test_grpc_server_and_file_at_once_bind_loopback_only(tmp_path: Path) -> None:
     path = tmp_path / "live.rrd"
-    tel = Telemetry(record=path, live="grpc", settings=SETTINGS, server_memory_limit="32MiB")
+    tel = open_telemetry(record=path, live="grpc", settings=SETTINGS, server_memory_limit="32MiB")
     try:
         assert tel.grpc_uri is not None and tel.grpc_uri.startswith("rerun+http://127.0.0.1:")
         port = port_of(tel.grpc_uri)
@@ -61,7 +61,7 @@ def test_grpc_server_and_file_at_once_bind_loopback_only(tmp_path: Path) -> None
 
 
 def test_web_viewer_is_served_from_the_wheel_on_loopback_only() -> None:
-    tel = Telemetry(live="web", settings=SETTINGS)
+    tel = open_telemetry(live="web", settings=SETTINGS)
     try:
         url = tel.viewer_url
         assert url is not None and url.startswith("http://127.0.0.1:")
@@ -75,7 +75,7 @@ def test_web_viewer_is_served_from_the_wheel_on_loopback_only() -> None:
         assert_loopback_only(web_port)
         assert_loopback_only(port_of(tel.grpc_uri))
         # a second session in the same process shares the web viewer
-        other = Telemetry(live="web", settings=SETTINGS)
+        other = open_telemetry(live="web", settings=SETTINGS)
         try:
             assert urllib.parse.urlsplit(other.viewer_url).port == web_port
             assert other.grpc_uri != tel.grpc_uri
@@ -103,7 +103,7 @@ def test_explicit_host_and_port_are_used(host: str) -> None:
     with socket.socket() as s:
         s.bind((host, 0))
         port = s.getsockname()[1]
-    tel = Telemetry(live="grpc", host=host, grpc_port=port)
+    tel = open_telemetry(live="grpc", host=host, grpc_port=port)
     try:
         assert tel.grpc_uri == f"rerun+http://{host}:{port}/proxy"
         wait_for(host, port)
@@ -114,7 +114,7 @@ def test_explicit_host_and_port_are_used(host: str) -> None:
 def test_spawn_without_a_display_keeps_serving_grpc(monkeypatch) -> None:
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    tel = Telemetry(live="spawn", settings=SETTINGS)
+    tel = open_telemetry(live="spawn", settings=SETTINGS)
     try:
         assert tel.viewer is None  # no window to open
         wait_for("127.0.0.1", port_of(tel.grpc_uri))  # a viewer can still connect

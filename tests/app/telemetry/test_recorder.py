@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 
@@ -11,6 +12,7 @@ import rerun as rr
 
 from app.telemetry.recorder import Telemetry
 from app.telemetry.schema import SATURATED, SCHEMA_ENTITIES, SIGNALS, TAU, sim_time_ns
+from app.telemetry.sinks import open_telemetry
 from scenes.sample import FIELDS, Sample, samples_to_array
 from tests.support.recordings import SETTINGS, T, duration_type, read_back, series, synthetic
 
@@ -19,12 +21,12 @@ from tests.support.recordings import SETTINGS, T, duration_type, read_back, seri
 def recording(tmp_path: Path) -> tuple[Path, list[Sample]]:
     path = tmp_path / "session.rrd"
     samples = synthetic(1237)  # not a multiple of the batch size
-    with Telemetry(record=path, settings=SETTINGS, file_flush_rows=200) as tel:
-        tel.trial_start(0.1, target=2)
+    with open_telemetry(record=path, settings=SETTINGS, file_flush_rows=200) as tel:
+        tel.trials.start(0.1, target=2)
         for s in samples[:700]:
             tel.extend((s,))
         tel.extend(samples[700:])
-        tel.trial_end(0.6, {"T": 0.5, "D": 0.0123})
+        tel.trials.end(0.6, {"T": 0.5, "D": 0.0123})
     return path, samples
 
 
@@ -84,7 +86,7 @@ def test_trials_are_marked_with_start_end_and_metrics(recording) -> None:
 
 def test_settings_changed_mid_session_are_recorded_when_they_change(tmp_path: Path) -> None:
     path = tmp_path / "change.rrd"
-    with Telemetry(record=path, settings=SETTINGS) as tel:
+    with open_telemetry(record=path, settings=SETTINGS) as tel:
         tel.extend(synthetic(400))
         tel.log_settings(SETTINGS, t=0.1)  # nothing changed: nothing logged
         tel.log_settings({**SETTINGS, "K": 30000.0, "setting": "custom"}, t=0.2)
@@ -108,7 +110,7 @@ def test_point_tool_has_no_tau_entity(tmp_path: Path) -> None:
     path = tmp_path / "point.rrd"
     settings = {**SETTINGS, "device": "B", "controller": "psmc", "F": 1.0, "K": 800.0}
     del settings["F_tau"]
-    with Telemetry(record=path, settings=settings) as tel:
+    with open_telemetry(record=path, settings=settings) as tel:
         tel.extend(synthetic(500, tau=False))
     rows = read_back(path)
     assert TAU not in rows
@@ -119,14 +121,14 @@ def test_point_tool_has_no_tau_entity(tmp_path: Path) -> None:
     assert np.isnan(limits[:, 4:]).all()
 
 
-def test_extend_array_records_the_same_values_as_append(tmp_path: Path) -> None:
+def test_an_array_records_the_same_values_as_samples(tmp_path: Path) -> None:
     samples = synthetic(333)
     a, b = tmp_path / "a.rrd", tmp_path / "b.rrd"
-    with Telemetry(record=a, settings=SETTINGS, file_flush_rows=64) as tel:
+    with open_telemetry(record=a, settings=SETTINGS, file_flush_rows=64) as tel:
         for s in samples:
             tel.extend((s,))
-    with Telemetry(record=b, settings=SETTINGS, file_flush_rows=1000) as tel:
-        tel.extend_array(samples_to_array(samples))
+    with open_telemetry(record=b, settings=SETTINGS, file_flush_rows=1000) as tel:
+        tel.extend(samples_to_array(samples))
     ra, rb = read_back(a), read_back(b)
     for entity in SCHEMA_ENTITIES:
         na, va = series(ra[entity])
@@ -161,7 +163,7 @@ def test_derived_norms_and_workspace_are_decimated_but_exact(recording) -> None:
 
 def test_close_is_idempotent_and_leaves_a_complete_file(tmp_path: Path) -> None:
     path = tmp_path / "closed.rrd"
-    tel = Telemetry(record=path, settings=SETTINGS)
+    tel = open_telemetry(record=path, settings=SETTINGS)
     tel.extend(synthetic(50))  # below the batch size: sent by close()
     tel.close()
     tel.close()
@@ -174,19 +176,21 @@ def test_close_is_idempotent_and_leaves_a_complete_file(tmp_path: Path) -> None:
     assert len(series(read_back(path)["signals/p"])[0]) == 50
 
 
-def test_without_sinks_nothing_is_kept(tmp_path: Path) -> None:
-    tel = Telemetry(settings=SETTINGS)
+@pytest.mark.parametrize("make", [open_telemetry, Telemetry], ids=["open_telemetry", "Telemetry"])
+def test_without_sinks_nothing_is_kept(make) -> None:
+    tel = make(settings=SETTINGS)
     assert not tel.enabled
     tel.extend(synthetic(2000))
-    tel.trial_start(0.0)
-    tel.trial_end(0.5, {"T": 0.4})
+    tel.extend(samples_to_array(synthetic(100)))
+    tel.trials.start(0.0)
+    tel.trials.end(0.5, {"T": 0.4})
     tel.close()
     assert tel.buffered == 0
 
 
 def test_a_flusher_thread_sends_without_the_caller_flushing(tmp_path: Path) -> None:
     path = tmp_path / "thread.rrd"
-    tel = Telemetry(record=path, settings=SETTINGS, flush_interval_s=0.02, file_flush_rows=20)
+    tel = open_telemetry(record=path, settings=SETTINGS, flush_interval_s=0.02, file_flush_rows=20)
     try:
         tel.extend(synthetic(30))
         for _ in range(200):
@@ -201,8 +205,8 @@ def test_a_flusher_thread_sends_without_the_caller_flushing(tmp_path: Path) -> N
 
 def test_two_sessions_in_one_process_keep_their_own_recordings(tmp_path: Path) -> None:
     a, b = tmp_path / "a.rrd", tmp_path / "b.rrd"
-    ta = Telemetry(record=a, settings=SETTINGS)
-    tb = Telemetry(record=b, settings={**SETTINGS, "setting": "C3"})
+    ta = open_telemetry(record=a, settings=SETTINGS)
+    tb = open_telemetry(record=b, settings={**SETTINGS, "setting": "C3"})
     ta.extend(synthetic(100, seed=1))
     tb.extend(synthetic(300, seed=2))
     ta.close()
@@ -214,20 +218,22 @@ def test_two_sessions_in_one_process_keep_their_own_recordings(tmp_path: Path) -
 
 def test_invalid_arguments_are_rejected() -> None:
     with pytest.raises(ValueError, match="live"):
-        Telemetry(live="browser")  # type: ignore[arg-type]
+        open_telemetry(live="browser")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="flush_rows"):
-        Telemetry(flush_rows=0)
+        open_telemetry(flush_rows=0)
     with pytest.raises(ValueError, match="flush_interval_s"):
-        Telemetry(flush_interval_s=0.0)
-    tel = Telemetry()
+        open_telemetry(flush_interval_s=0.0)
+    with pytest.raises(ValueError, match="flush_interval_s"):
+        Telemetry(flush_interval_s=math.inf)
+    tel = open_telemetry()
     with pytest.raises(ValueError, match="shape"):
-        tel.extend_array(np.zeros((3, 4)))
+        tel.extend(np.zeros((3, 4)))
 
 
 def test_file_every_keeps_every_nth_sample_exactly(tmp_path: Path) -> None:
     path = tmp_path / "thin.rrd"
     samples = synthetic(1001)
-    with Telemetry(record=path, settings=SETTINGS, file_every=4, file_flush_rows=100) as tel:
+    with open_telemetry(record=path, settings=SETTINGS, file_every=4, file_flush_rows=100) as tel:
         for i in range(0, len(samples), 7):  # odd batch sizes: the phase carries over
             tel.extend(samples[i : i + 7])
     a = samples_to_array(samples)[::4]
@@ -235,4 +241,4 @@ def test_file_every_keeps_every_nth_sample_exactly(tmp_path: Path) -> None:
     np.testing.assert_array_equal(ns, sim_time_ns(a[:, 0]))
     assert np.array_equal(p, a[:, 1:3])
     with pytest.raises(ValueError, match="file_every"):
-        Telemetry(file_every=0)
+        open_telemetry(file_every=0)

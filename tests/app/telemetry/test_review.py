@@ -12,7 +12,7 @@ import rerun as rr
 
 from app.cli import review as review_cli
 from app.telemetry import review
-from app.telemetry.recorder import Telemetry
+from app.telemetry.sinks import open_telemetry
 from tests.support.net import assert_loopback_only, wait_for
 from tests.support.recordings import SETTINGS, synthetic
 
@@ -26,7 +26,7 @@ def parse(*argv: str) -> argparse.Namespace:
 @pytest.fixture
 def recording(tmp_path: Path) -> Path:
     path = tmp_path / "session.rrd"
-    with Telemetry(record=path, settings=SETTINGS) as tel:
+    with open_telemetry(record=path, settings=SETTINGS) as tel:
         tel.extend(synthetic(400))
     return path
 
