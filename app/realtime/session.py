@@ -1,7 +1,9 @@
-"""The real-time session runner: one thread steps one world against the wall clock.
+"""The real-time session runner: a world stepped against the wall clock.
 
-The pattern of MuJoCo's passive viewer (`_physics_loop`): a thread wakes every
-`batch_period` seconds, and under one lock it (1) applies the inputs queued by
+The pattern of MuJoCo's passive viewer (`_physics_loop`), shared: one thread
+per process (`app.realtime.loop`) wakes every `batch_period` seconds and runs
+one batch of every started session in turn. A batch, under the session's
+lock, (1) applies the inputs queued by
 the UI since the last batch, (2) steps the world in fixed steps of T until sim
 time catches up with wall time, at most `max_catchup` seconds of sim time per
 batch, and (3) appends the new samples to a short history. Nothing else holds
@@ -12,11 +14,12 @@ instead of spiralling, and counts the stall. T is fixed, so the physics (and
 every sample) is the same at any speed: only *when* a batch runs depends on the
 wall clock, never what it computes.
 
-Only the session thread touches the world (pymunk spaces are not thread-safe):
-UI callbacks call `submit(fn)`, and `fn(world)` runs on the session thread at
-the start of the next batch. An exception inside a command fails its future;
-an exception while stepping is recorded in `stats.error`, the session pauses,
-and the thread keeps serving commands (so a reset can recover). Nothing here
+Only the loop thread touches the world (pymunk spaces are not thread-safe):
+UI callbacks call `submit(fn)`, and `fn(world)` runs on the loop thread at
+the start of the session's next batch. An exception inside a command fails
+its future; an exception while stepping is recorded in `stats.error`, the
+session pauses, and it keeps serving commands (so a reset can recover); the
+other sessions of the loop never notice. Nothing here
 knows about viser or the world's internals: the world needs `step()`, `t` and
 `T`; `view(world)` extracts whatever the UI wants to copy.
 """
@@ -37,6 +40,7 @@ import numpy as np
 
 from app.realtime.commands import Commands
 from app.realtime.history import History
+from app.realtime.loop import Loop, shared
 from app.realtime.timing import LAG_WINDOW, RTF_WINDOW, SessionStats, Timing  # noqa: F401
 from scenes.sample import Sample
 
@@ -75,10 +79,12 @@ class Snapshot:
 
 
 class Session(Generic[W]):
-    """Run `world` in real time on its own thread (call `start()`).
+    """Run `world` in real time on the shared loop (call `start()`).
 
     view: called under the lock with the world, returns a picklable/immutable
-    summary for the UI (default: None). clock/sleep: injectable for tests.
+    summary for the UI (default: None). clock/sleep: injectable for tests
+    (a session with its own clock gets the loop of that clock). loop: the
+    loop to run on (default: the process's loop of `batch_period`).
     """
 
     def __init__(
@@ -90,8 +96,9 @@ class Session(Generic[W]):
         max_catchup: float = MAX_CATCHUP,
         history: float = HISTORY,
         clock: Callable[[], float] = time.perf_counter,
-        sleep: Callable[[float], None] = time.sleep,
+        sleep: Callable[[float], None] | None = None,
         name: str = "session",
+        loop: Loop | None = None,
     ) -> None:
         if not (batch_period > 0 and math.isfinite(batch_period)):
             raise ValueError(f"batch_period must be > 0 s, got {batch_period!r}")
@@ -100,15 +107,14 @@ class Session(Generic[W]):
         self.name = name
         self._world = world
         self._view = view or (lambda w: None)
-        self._batch_period = batch_period
         self._max_catchup = max_catchup
         self._clock = clock
-        self._sleep = sleep
+        self._loop = loop if loop is not None else shared(batch_period, clock, sleep)
 
         self._lock = threading.Lock()
         self._commands: Commands[W] = Commands()
         self._listeners: list[Callable[[list[Sample]], None]] = []
-        self._thread: threading.Thread | None = None
+        self._started = False
         self._stop = threading.Event()
 
         self._paused = False
@@ -123,23 +129,23 @@ class Session(Generic[W]):
     # ----------------------------------------------------------- lifecycle
 
     def start(self) -> Session[W]:
-        """Start the session thread (idempotent). Returns self."""
-        if self._thread is None:
-            self._thread = threading.Thread(target=self._loop, name=self.name, daemon=True)
-            self._thread.start()
+        """Join the loop (idempotent; not after `stop`). Returns self."""
+        if not self._started and not self._stop.is_set():
+            self._started = True
+            self._loop.add(id(self), self._batch, self._batch_failed)
         return self
 
     def stop(self, timeout: float = 2.0) -> None:
-        """Stop the thread; pending commands fail with RuntimeError."""
+        """Leave the loop (no batch runs after this returns, unless called from
+        one); pending commands fail with RuntimeError."""
         self._stop.set()
-        if self._thread is not None and self._thread is not threading.current_thread():
-            self._thread.join(timeout)
+        self._loop.remove(id(self), timeout)
         with self._lock:
             self._commands.fail_all(RuntimeError(f"{self.name} stopped"))
 
     @property
     def running(self) -> bool:
-        return self._thread is not None and self._thread.is_alive() and not self._stop.is_set()
+        return self._started and not self._stop.is_set() and self._loop.alive
 
     def __enter__(self) -> Session[W]:
         return self.start()
@@ -150,7 +156,7 @@ class Session(Generic[W]):
     # ----------------------------------------------------------- inputs
 
     def submit(self, fn: Callable[[W], Any]) -> Future:
-        """Queue `fn(world)` to run on the session thread before the next batch.
+        """Queue `fn(world)` to run on the loop thread before the next batch.
 
         Returns a Future with its result or exception. Commands run in order.
         """
@@ -163,8 +169,8 @@ class Session(Generic[W]):
     def call(self, fn: Callable[[W], Any], timeout: float = 2.0) -> Any:
         """`submit(fn)` and wait for its result (raises what fn raised).
 
-        If the thread is not running, runs fn directly under the lock.
-        Never call this from the session thread or with the lock held.
+        If the session is not running, runs fn directly under the lock.
+        Never call this from a batch (a command or listener) or with the lock held.
         """
         if not self.running:
             with self._lock:
@@ -182,7 +188,7 @@ class Session(Generic[W]):
 
     @property
     def world(self) -> W:
-        """The world. Only for code on the session thread: commands and listeners."""
+        """The world. Only for code on the loop thread: commands and listeners."""
         return self._world
 
     def pause(self, paused: bool = True) -> None:
@@ -198,7 +204,7 @@ class Session(Generic[W]):
         self._error = None
 
     def add_listener(self, fn: Callable[[list[Sample]], None]) -> None:
-        """Call `fn(samples)` on the session thread after each batch, outside the lock.
+        """Call `fn(samples)` on the loop thread after each batch, outside the lock.
 
         For telemetry: keep it cheap (buffer and flush elsewhere). Exceptions
         are logged and do not stop the session.
@@ -242,7 +248,7 @@ class Session(Generic[W]):
     def advance(self, now: float | None = None) -> list[Sample]:
         """Run one batch as of wall time `now` (default: the clock). Returns the samples.
 
-        The session thread calls this; tests and benchmarks may call it
+        The loop calls this; tests and benchmarks may call it
         directly on a session that was not started.
         """
         if now is None:
@@ -308,19 +314,12 @@ class Session(Generic[W]):
     def _stats_locked(self) -> SessionStats:
         return self._timing.stats(self._world.t, paused=self._paused, error=self._error)
 
-    # ----------------------------------------------------------- the thread
+    # ----------------------------------------------------------- on the loop
 
-    def _loop(self) -> None:
-        next_t = self._clock()
-        while not self._stop.is_set():
-            try:
-                self.advance()
-            except Exception:  # never let the thread die: log, pause, go on
-                log.exception("%s: batch failed", self.name)
-                self._paused = True
-            next_t += self._batch_period
-            now = self._clock()
-            if next_t < now:  # behind schedule: do not try to make up batches
-                next_t = now
-            else:
-                self._sleep(next_t - now)
+    def _batch(self) -> None:
+        if not self._stop.is_set():
+            self.advance()
+
+    def _batch_failed(self, exc: BaseException) -> None:
+        """A batch raised outside the stepping (a bug): pause this session only."""
+        self._paused = True

@@ -1,9 +1,11 @@
-"""One browser tab of the demonstrator: its session thread, its page, its refresh thread.
+"""One browser tab of the demonstrator: its session, its page, its refresh.
 
-`TabApp` builds the tab's world and `Session` (app/realtime/session.py), its
-`Page` (app/web/page.py) and, with a recordings folder, its Record toggle's
-`TabRecorder`; a refresh thread redraws the page from the session's snapshot
-at `REFRESH_HZ`. An error in the page is logged and counted, never fatal.
+`TabApp` builds the tab's world and `Session` (app/realtime/session.py: it
+steps on the process's one real-time loop), its `Page` (app/web/page.py)
+and, with a recordings folder, its Record toggle's `TabRecorder`. The pages
+of all tabs are redrawn from their sessions' snapshots by one shared loop at
+`REFRESH_HZ` (app/realtime/loop.py). An error in the page is logged and
+counted, never fatal.
 `idle_check` pauses the session after the server's idle limit.
 """
 
@@ -30,7 +32,7 @@ DEFAULT_RECORDINGS = "recordings"  # the Record toggle's folder, under the curre
 
 
 class TabApp:
-    """One browser tab: session thread + page + refresh thread."""
+    """One browser tab: session + page + its job on the shared refresh loop."""
 
     def __init__(
         self,
@@ -45,6 +47,7 @@ class TabApp:
         max_recording_bytes: int = DEFAULT_MAX_BYTES,
         recordings_budget_bytes: int = DEFAULT_BUDGET_BYTES,
     ) -> None:
+        from app.realtime.loop import shared
         from app.realtime.session import Session
         from app.realtime.world_view import build_world, view_of
         from app.web.page import Page
@@ -71,10 +74,7 @@ class TabApp:
                 budget_bytes=recordings_budget_bytes,
             )
             self.page.on_record = self.recorder.want
-        self._stop = threading.Event()
-        self._thread = threading.Thread(
-            target=self._refresh_loop, name=f"refresh-{client.client_id}", daemon=True
-        )
+        self._refresher = shared(1.0 / REFRESH_HZ, name="refresh")
         self.refresh_errors = 0
         self.on_error: Callable[[str], None] | None = None  # called with each traceback
         self.idle_paused = False  # paused by the idle timeout (not by the Pause box)
@@ -91,7 +91,7 @@ class TabApp:
         elif note:
             self.page.show_note(note)
         self.session.start()
-        self._thread.start()
+        self._refresher.add(("refresh", id(self)), self._refresh)
         return self
 
     def _link_when_ready(self, url: str, ready: Callable[[], str | None]) -> None:
@@ -130,29 +130,19 @@ class TabApp:
         return f"{v.device}/{v.task}" if v is not None else ""
 
     def close(self) -> None:
-        self._stop.set()
+        self._refresher.remove(("refresh", id(self)))
         if self.recorder is not None:
             self.recorder.close()  # the file is complete before the session stops
         self.page.close()
         self.session.stop()
-        if self._thread.is_alive() and self._thread is not threading.current_thread():
-            self._thread.join(2.0)
 
-    def _refresh_loop(self) -> None:
-        period = 1.0 / REFRESH_HZ
-        next_t = time.perf_counter()
-        while not self._stop.is_set():
-            try:
-                self.page.refresh(self.session.snapshot(), time.perf_counter())
-            except Exception:  # one tab's page error never stops the others
-                self.refresh_errors += 1
-                if self.on_error is not None:
-                    self.on_error(traceback.format_exc())
-                if self.refresh_errors <= 3:
-                    log.exception("tab %s: refresh failed", self.client.client_id)
-            next_t += period
-            delay = next_t - time.perf_counter()
-            if delay < 0:
-                next_t = time.perf_counter()
-            else:
-                self._stop.wait(delay)
+    def _refresh(self) -> None:
+        """One redraw of the page (a job of the shared refresh loop)."""
+        try:
+            self.page.refresh(self.session.snapshot(), time.perf_counter())
+        except Exception:  # one tab's page error never stops the others
+            self.refresh_errors += 1
+            if self.on_error is not None:
+                self.on_error(traceback.format_exc())
+            if self.refresh_errors <= 3:
+                log.exception("tab %s: refresh failed", self.client.client_id)

@@ -1,0 +1,153 @@
+"""One thread for many jobs: the shared real-time loop of a process.
+
+Every `period` seconds the loop's thread calls each of its jobs in turn (in
+the order they were added). The sessions of a process share one loop: each
+batch, every session's job brings its world up to the wall clock
+(`Session.advance`, with its own bounded catch-up and re-sync), so N tabs
+cost one thread waking every 5 ms instead of N threads contending for the
+GIL. The pages share another loop at the refresh rate. A job that raises is
+logged and reported to its `on_error`; the other jobs go on. A behind-
+schedule loop does not make up lost ticks (each job catches up by itself).
+With no jobs the thread sleeps until one is added.
+
+`shared(period, clock, sleep)` returns the process's loop for that period
+(and clock, for tests that inject one); it starts its thread on first use.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+from collections.abc import Callable, Hashable
+
+log = logging.getLogger(__name__)
+
+Job = Callable[[], None]
+
+
+class Loop:
+    """Call every job every `period` s on one daemon thread (started by the first `add`).
+
+    run=False: no thread; the caller drives `run_once()` (tests, benchmarks).
+    """
+
+    def __init__(
+        self,
+        period: float,
+        *,
+        clock: Callable[[], float] = time.perf_counter,
+        sleep: Callable[[float], None] | None = None,
+        name: str = "loop",
+        run: bool = True,
+    ) -> None:
+        if not (period > 0 and math.isfinite(period)):
+            raise ValueError(f"period must be > 0 s, got {period!r}")
+        self.period = period
+        self.name = name
+        self._clock = clock
+        self._sleep = sleep
+        self._jobs: dict[Hashable, tuple[Job, Callable[[BaseException], None] | None]] = {}
+        self._cond = threading.Condition()
+        self._current: Hashable | None = None  # the key of the job running now
+        self._thread: threading.Thread | None = None
+        self._run_thread = run
+
+    def add(self, key: Hashable, job: Job, on_error: Callable[[BaseException], None] | None = None
+            ) -> None:  # fmt: skip
+        """Call `job()` every period from the next tick on (replaces a job of the same key)."""
+        with self._cond:
+            self._jobs[key] = (job, on_error)
+            if self._run_thread and (self._thread is None or not self._thread.is_alive()):
+                self._thread = threading.Thread(target=self._run, name=self.name, daemon=True)
+                self._thread.start()
+            self._cond.notify_all()
+
+    def remove(self, key: Hashable, timeout: float = 2.0) -> None:
+        """Drop a job; returns once it is not running (unless called from the job itself)."""
+        end = time.monotonic() + timeout
+        with self._cond:
+            self._jobs.pop(key, None)
+            while (
+                self._current == key
+                and threading.current_thread() is not self._thread
+                and time.monotonic() < end
+            ):
+                self._cond.wait(0.05)
+
+    def __contains__(self, key: Hashable) -> bool:
+        with self._cond:
+            return key in self._jobs
+
+    def __len__(self) -> int:
+        with self._cond:
+            return len(self._jobs)
+
+    @property
+    def alive(self) -> bool:
+        """Jobs are being run: by the thread, or by the caller (run=False)."""
+        return not self._run_thread or (self._thread is not None and self._thread.is_alive())
+
+    def run_once(self) -> None:
+        """One tick: call every job once, in order."""
+        with self._cond:
+            jobs = list(self._jobs.items())
+        for key, (job, on_error) in jobs:
+            with self._cond:
+                if key not in self._jobs:  # removed during this tick
+                    continue
+                self._current = key
+            try:
+                job()
+            except Exception as exc:  # one job's failure never stops the others
+                log.exception("%s: job %r failed", self.name, key)
+                if on_error is not None:
+                    try:
+                        on_error(exc)
+                    except Exception:
+                        log.exception("%s: on_error of %r failed", self.name, key)
+            finally:
+                with self._cond:
+                    self._current = None
+                    self._cond.notify_all()
+
+    def _wait(self, dt: float) -> None:
+        if self._sleep is not None:
+            self._sleep(dt)
+        else:
+            time.sleep(dt)
+
+    def _run(self) -> None:
+        next_t = self._clock()
+        while True:
+            with self._cond:
+                while not self._jobs:  # nothing to do: sleep until a job comes
+                    self._cond.wait()
+                    next_t = self._clock()
+            self.run_once()
+            next_t += self.period
+            now = self._clock()
+            if next_t < now:  # behind schedule: do not try to make up ticks
+                next_t = now
+            else:
+                self._wait(next_t - now)
+
+
+_SHARED: dict[tuple, Loop] = {}
+_SHARED_LOCK = threading.Lock()
+
+
+def shared(
+    period: float,
+    clock: Callable[[], float] = time.perf_counter,
+    sleep: Callable[[float], None] | None = None,
+    name: str = "realtime",
+) -> Loop:
+    """The process's loop for this period (and clock and sleep); made on first use."""
+    key = (period, clock, sleep)
+    with _SHARED_LOCK:
+        loop = _SHARED.get(key)
+        if loop is None:
+            loop = _SHARED[key] = Loop(period, clock=clock, sleep=sleep, name=name)
+        return loop

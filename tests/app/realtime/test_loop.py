@@ -1,0 +1,188 @@
+"""The shared loop: many sessions stepped in turn by one thread, each as if alone."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from app.realtime.loop import Loop, shared
+from app.realtime.session import Session
+from scenes.world import make_world
+
+
+class FakeClock:
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def _pointer(k: int):
+    """The 20 Hz drag script of tick k (every 10th 5 ms tick), or None."""
+    if k % 10:
+        return None
+    x, y = 0.03 * np.sin(0.05 * k), 0.02 * np.sin(0.1 * k)
+    return lambda w: w.hand.set_target(float(x), float(y))
+
+
+def _drive(sessions, loop, clock, ticks, *, stall_at=None, fail=None):
+    """Grab, then `ticks` ticks of 5 ms (one of 0.5 s at `stall_at`), pointer
+    moves queued as a tab would. Returns each session's samples as an array."""
+    got = {id(s): [] for s in sessions}
+    for s in sessions:
+        s.add_listener(lambda samples, key=id(s): got[key].extend(samples))
+        s.submit(lambda w: w.hand.grab(w.device.position()))
+        s.start()
+    for k in range(ticks):
+        clock.now += 0.5 if k == stall_at else 0.005
+        move = _pointer(k)
+        for s in sessions:
+            if move is not None:
+                s.submit(move)
+        if fail is not None and k == fail[1]:
+            fail[0].submit(lambda w: setattr(w, "step", _boom))
+        loop.run_once()
+    return [np.array(got[id(s)]) for s in sessions]
+
+
+def _boom():
+    raise RuntimeError("boom")
+
+
+def _sessions(clock, loop, n=3):
+    settings = ["C2", "C3", "C1", "C0"]
+    return [
+        Session(make_world("III", settings[i % 4], seed=i), clock=clock, loop=loop, name=f"s{i}")
+        for i in range(n)
+    ]
+
+
+def _alone(i, ticks, **kw):
+    clock = FakeClock()
+    loop = Loop(0.005, clock=clock, run=False)
+    s = _sessions(clock, loop, n=i + 1)[i]
+    return _drive([s], loop, clock, ticks, **kw)[0], s
+
+
+def test_sessions_stepped_together_give_the_samples_each_gives_alone():
+    clock = FakeClock()
+    loop = Loop(0.005, clock=clock, run=False)
+    together = _drive(_sessions(clock, loop), loop, clock, 200)
+    for i, samples in enumerate(together):
+        alone, _ = _alone(i, 200)
+        assert len(samples) > 900  # 1 s at 1600 Hz, less the first batch
+        assert np.array_equal(samples, alone, equal_nan=True)
+    assert not np.array_equal(together[0], together[1])  # the sessions differ
+
+
+def test_a_raising_session_pauses_alone():
+    clock = FakeClock()
+    loop = Loop(0.005, clock=clock, run=False)
+    sessions = _sessions(clock, loop)
+    together = _drive(sessions, loop, clock, 120, fail=(sessions[1], 60))
+    st = sessions[1].stats
+    assert st.paused and st.error == "RuntimeError: boom"
+    assert not sessions[0].stats.paused and not sessions[2].stats.paused
+    for i in (0, 2):
+        assert np.array_equal(together[i], _alone(i, 120)[0], equal_nan=True)
+    assert len(together[1]) < len(together[0])
+
+
+def test_a_job_that_raises_is_reported_and_the_others_run():
+    loop = Loop(0.005, run=False)
+    calls, errors = [], []
+    loop.add("a", lambda: calls.append("a"))
+    loop.add("bad", lambda: 1 / 0, errors.append)
+    loop.add("c", lambda: calls.append("c"))
+    loop.run_once()
+    loop.run_once()
+    assert calls == ["a", "c", "a", "c"]
+    assert [type(e) for e in errors] == [ZeroDivisionError] * 2
+
+
+def test_a_batch_that_raises_pauses_only_its_session():
+    clock = FakeClock()
+    loop = Loop(0.005, clock=clock, run=False)
+    a, b = _sessions(clock, loop, n=2)
+    a.start()
+    b.start()
+    a.advance = _boom  # a bug outside the stepping
+    for _ in range(3):
+        clock.now += 0.005
+        loop.run_once()
+    assert a.paused and not b.paused
+    assert b.stats.steps > 0
+
+
+def test_stall_resyncs_each_session_and_is_counted_per_session():
+    clock = FakeClock()
+    loop = Loop(0.005, clock=clock, run=False)
+    sessions = _sessions(clock, loop)
+    together = _drive(sessions, loop, clock, 100, stall_at=50)
+    for i, s in enumerate(sessions):
+        alone, s_alone = _alone(i, 100, stall_at=50)
+        assert s.stats.stalls == 1 == s_alone.stats.stalls
+        assert np.array_equal(together[i], alone, equal_nan=True)
+        # 98 ticks of 5 ms after the first (the origin), and max_catchup (0.1 s) for
+        # the stall, not the 0.5 s lost
+        assert s.stats.sim_time == pytest.approx(98 * 0.005 + 0.1, abs=2 / 1600)
+
+
+def test_stopped_session_leaves_the_loop_and_fails_its_commands():
+    clock = FakeClock()
+    loop = Loop(0.005, clock=clock, run=False)
+    a, b = _sessions(clock, loop, n=2)
+    a.start()
+    b.start()
+    assert len(loop) == 2
+    a.stop()
+    assert len(loop) == 1 and id(b) in loop
+    assert a.submit(lambda w: None).exception() is not None
+    assert not a.running and b.running
+
+
+def test_one_thread_runs_many_sessions_in_real_time():
+    loop = Loop(0.005, name="test-loop")
+    sessions = [Session(make_world("III", "C2", seed=i), loop=loop) for i in range(5)]
+    for s in sessions:
+        s.start()
+    try:
+        names = set()
+        for s in sessions:
+            names.add(s.call(lambda w: threading.current_thread().name))
+        assert names == {"test-loop"}
+        end = time.monotonic() + 30
+        while min(s.stats.sim_time for s in sessions) < 0.2 and time.monotonic() < end:
+            time.sleep(0.01)
+        assert min(s.stats.sim_time for s in sessions) >= 0.2
+    finally:
+        for s in sessions:
+            s.stop()
+    assert len(loop) == 0
+
+
+def test_remove_waits_for_a_running_job():
+    loop = Loop(0.001)
+    started, release, done = threading.Event(), threading.Event(), []
+
+    def job():
+        started.set()
+        release.wait(5)
+        done.append(1)
+
+    loop.add("slow", job)
+    assert started.wait(5)
+    threading.Timer(0.05, release.set).start()
+    loop.remove("slow")
+    assert done == [1]  # remove returned only after the job finished
+
+
+def test_shared_loops_are_per_period_and_bad_periods_are_refused():
+    assert shared(0.005) is shared(0.005)
+    assert shared(0.005) is not shared(1 / 30)
+    with pytest.raises(ValueError, match="period"):
+        Loop(0.0)
