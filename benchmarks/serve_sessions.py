@@ -1,121 +1,167 @@
-"""How many sessions hold real time at once (server side, no browsers).
+"""How many tabs `serve` holds in real time, each streaming as a dragged tab does.
 
-    python benchmarks/serve_sessions.py [--seconds 10] [--counts 10,20,30,40]
+    python benchmarks/serve_sessions.py [--workers 1,2] [--counts 10,20,30,40]
+                                        [--seconds 10]
 
-Each session is what a tab runs: a `Session` thread stepping a world of
-Experiment III (T = 1/1600 s), a 20 Hz scripted pointer (the hand drags the
-tool around a Lissajous, as a browser drag would) queued with `submit`, and
-a 30 Hz `snapshot()` (what the page refresh copies). A count is "real time"
-when every session's real-time factor is >= 0.99 and none stalled (had to
-re-sync); "lag <= 20 ms" when, in addition, every session's lag p99 is
-<= 20 ms (the one-browser target). Prints one line per count and the
-largest count of each kind.
+For each worker count and each tab count (ascending, stopping at the first
+that fails), starts `python -m app serve --port 0 --workers W --rerun off`
+(Record toggle off, no idle pause, limits opened to the count) as its own
+process, and opens that many lightweight tabs (benchmarks/_tab_clients.py:
+websocket clients speaking viser's protocol, one asyncio loop in this
+process) on the URL it prints. Each tab receives every message the server
+sends and drags the tool with 20 Hz drag updates. Over the last `--seconds`
+of dragging, the server's `/stats.json` gives every session's sim time,
+stalls and lag; a count is "real time" when every session's real-time
+factor is >= 0.99 and none stalled, and meets the target when, in addition,
+every session's lag p99 is <= 20 ms. Prints one line per count: the
+slowest session's RTF, the worst lag p99, stalls, the server's CPU (all
+its processes) and what a tab received per second.
 """
 
 from __future__ import annotations
 
 import argparse
-import math
+import json
 import os
+import re
+import signal
+import subprocess
 import sys
+import tempfile
 import threading
 import time
-
-import numpy as np
+import urllib.request
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from app.realtime.session import BATCH_PERIOD, Session  # noqa: E402
-from app.realtime.world_view import build_world, view_of  # noqa: E402
+from benchmarks._tab_clients import run_tabs  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DRAG_AFTER = 3.0  # s after the last tab opened: the pages are built
 
 
-def run(n: int, seconds: float, batch: float = BATCH_PERIOD) -> dict:
-    sys.setswitchinterval(0.001)  # as `serve` does
-    sessions = [
-        Session(
-            build_world("B", "positioning", "C2", seed=i),
-            view=view_of,
-            name=f"s{i}",
-            batch_period=batch,
-        )
-        for i in range(n)
-    ]
-    for s in sessions:
-        s.submit(lambda w: w.hand.grab(w.device.position()))
-        s.start()
-    stop = threading.Event()
+def start_server(workers: int, n: int, repo: str) -> tuple[subprocess.Popen, str]:
+    limit = str(max(n, 1))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app", "serve", "--port", "0", "--workers", str(workers),
+         "--rerun", "off", "--recordings", tempfile.gettempdir(), "--idle-pause", "0", "--idle-timeout", "0",
+         "--max-sessions", limit, "--max-sessions-per-address", limit],
+        cwd=repo, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    )  # fmt: skip
+    end = time.monotonic() + 120
+    for line in proc.stdout:
+        m = re.search(r"haptic-guide: open (\S+)", line)
+        if m:
+            threading.Thread(target=lambda: [None for _ in proc.stdout], daemon=True).start()
+            return proc, m.group(1)
+        if time.monotonic() > end:
+            break
+    proc.kill()
+    raise RuntimeError(f"serve --workers {workers} printed no URL")
 
-    def driver():  # one thread plays all the pointers and page refreshes
-        t0 = time.perf_counter()
-        k = 0
-        while not stop.is_set():
-            k += 1
-            a = time.perf_counter() - t0
-            for i, s in enumerate(sessions):
-                if k % 3 == 0:  # 30 Hz refresh * 3 / 2 -> 20 Hz pointer, roughly
-                    x = 0.05 * math.sin(a + i)
-                    y = 0.05 * math.sin(2 * (a + i))
-                    s.submit(lambda w, x=x, y=y: w.hand.set_target(x, y))
-                s.snapshot()
-            stop.wait(1 / 30)
 
-    th = threading.Thread(target=driver, daemon=True)
-    th.start()
-    time.sleep(1.0)
-    marks = [(s.stats.sim_time, s.stats.stalls, s.stats.batches) for s in sessions]
-    c0, w0 = time.process_time(), time.perf_counter()
-    time.sleep(seconds)
-    w1, c1 = time.perf_counter(), time.process_time()
-    stats = [s.stats for s in sessions]
-    lags = [s.lags() for s in sessions]
-    stop.set()
-    th.join()
-    for s in sessions:
-        s.stop()
-    rtf = [(st.sim_time - m[0]) / (w1 - w0) for st, m in zip(stats, marks, strict=True)]
-    p99 = [
-        float(np.percentile(lg[-max(1, st.batches - m[2]) :], 99))
-        for lg, st, m in zip(lags, stats, marks, strict=True)
-    ]
-    stalls = [st.stalls - m[1] for st, m in zip(stats, marks, strict=True)]
-    ok = min(rtf) >= 0.99 and max(stalls) == 0
+def stats(url: str, last: float) -> dict:
+    """The server's per-session timing (its /stats.json), lags over the last `last` s."""
+    base = url.split("?")[0].rstrip("/")
+    with urllib.request.urlopen(f"{base}/stats.json?last={last:g}", timeout=10) as resp:
+        return json.load(resp)
+
+
+def sessions_of(report: dict) -> dict[tuple[int, int], dict]:
+    """(worker, tab) -> that session's stats."""
     return {
-        "lag_ok": ok and max(p99) <= 0.020,
+        (w["worker"], s["tab"]): s for w in report["workers"] for s in w["sessions"]
+    }
+
+
+def cpu_seconds(pid: int) -> float:
+    """CPU time (user + system) of a process and its children so far, s."""
+    out = subprocess.run(["ps", "-o", "cputimes=", "--ppid", str(pid), "-p", str(pid)],
+                         capture_output=True, text=True).stdout  # fmt: skip
+    return sum(float(x) for x in out.split())
+
+
+def run(workers: int, n: int, seconds: float, repo: str = ROOT) -> dict:
+    proc, url = start_server(workers, n, repo)
+    marks: dict[str, object] = {}
+
+    def measure():
+        time.sleep(n * 0.05 + DRAG_AFTER + 1.0)  # one second into the drags
+        marks["a"], marks["cpu_a"], marks["t_a"] = stats(url, 1), cpu_seconds(proc.pid), \
+            time.perf_counter()  # fmt: skip
+        time.sleep(seconds)
+        marks["t_b"], marks["cpu_b"] = time.perf_counter(), cpu_seconds(proc.pid)
+        marks["b"] = stats(url, seconds)
+
+    th = threading.Thread(target=measure, daemon=True)
+    th.start()
+    try:
+        tabs = run_tabs(url, n, drag_after=DRAG_AFTER, seconds=seconds + 1.5)
+        th.join(30)
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+    a, b = sessions_of(marks["a"]), sessions_of(marks["b"])
+    wall = marks["t_b"] - marks["t_a"]
+    common = sorted(set(a) & set(b))
+    rtf = [(b[k]["sim_time"] - a[k]["sim_time"]) / wall for k in common]
+    stalls = sum(b[k]["stalls"] - a[k]["stalls"] for k in common)
+    p99 = [b[k]["lag_p99"] for k in common]
+    errors = [t.error for t in tabs if t.error]
+    ok = len(common) == n and not errors and min(rtf) >= 0.99 and stalls == 0
+    span = seconds + 1.5 + DRAG_AFTER
+    return {
         "n": n,
-        "rtf_min": min(rtf),
-        "lag_p99_max_ms": 1e3 * max(p99),
-        "stalls": sum(stalls),
-        "cpu": (c1 - c0) / (w1 - w0),
+        "sessions": len(common),
+        "workers_used": len({k[0] for k in common}),
+        "rtf_min": min(rtf) if rtf else float("nan"),
+        "lag_p99_max_ms": 1e3 * max(p99) if p99 else float("nan"),
+        "stalls": stalls,
+        "cpu": (marks["cpu_b"] - marks["cpu_a"]) / wall,
+        "kb_s": sum(t.bytes for t in tabs) / max(n, 1) / span / 1e3,
+        "msgs_per_frame": sum(t.messages for t in tabs) / max(1, sum(t.frames for t in tabs)),
+        "frames_s": sum(t.frames for t in tabs) / max(n, 1) / span,
+        "errors": errors[:3],
         "ok": ok,
+        "target": ok and max(p99) <= 0.020,
     }
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seconds", type=float, default=10.0)
-    ap.add_argument("--counts", default="10,12,15,20,30,40")
-    ap.add_argument("--batch", type=float, default=BATCH_PERIOD, help="batch period, s")
+    ap.add_argument("--counts", default="10,20,30,40")
+    ap.add_argument("--workers", default="1,2", help="worker counts to try, e.g. 1,2")
+    ap.add_argument("--repo", default=ROOT, help="the checkout whose `python -m app` to run")
     args = ap.parse_args()
-    best = best_lag = 0
-    print(
-        f"serve_sessions: T = 1/1600 s, batches every {args.batch * 1e3:g} ms, "
-        f"{args.seconds:.0f} s per count, {os.cpu_count()} cores"
-    )
-    for n in (int(c) for c in args.counts.split(",")):
-        r = run(n, args.seconds, args.batch)
-        print(
-            f"  {n:4d} sessions: min RTF {r['rtf_min']:.4f}, max lag p99 "
-            f"{r['lag_p99_max_ms']:.1f} ms, stalls {r['stalls']}, process CPU "
-            f"{100 * r['cpu']:.0f} % of one core -> {'real time' if r['ok'] else 'NOT real time'}"
-            f"{', lag <= 20 ms' if r['lag_ok'] else ''}"
-        )
-        if r["lag_ok"]:
-            best_lag = n
-        if r["ok"]:
-            best = n
-        else:
-            break
-    print(f"  largest count in real time: {best}; with every lag p99 <= 20 ms: {best_lag}")
+    print(f"serve_sessions: tabs streaming + dragging at 20 Hz, {args.seconds:g} s per count, "
+          f"{os.cpu_count()} cores, repo {args.repo}")  # fmt: skip
+    for workers in (int(w) for w in args.workers.split(",")):
+        best = best_target = 0
+        for n in (int(c) for c in args.counts.split(",")):
+            r = run(workers, n, args.seconds, args.repo)
+            print(
+                f"  --workers {workers}, {n:3d} tabs ({r['sessions']} sessions on "
+                f"{r['workers_used']} workers): min RTF {r['rtf_min']:.4f}, max lag p99 "
+                f"{r['lag_p99_max_ms']:.1f} ms, stalls {r['stalls']}, server CPU "
+                f"{100 * r['cpu']:.0f} % of a core; per tab {r['frames_s']:.0f} frames/s, "
+                f"{r['msgs_per_frame']:.1f} messages/frame, {r['kb_s']:.0f} kB/s"
+                f" -> {'real time' if r['ok'] else 'NOT real time'}"
+                f"{', lag p99 <= 20 ms' if r['target'] else ''}"
+                f"{'; tab errors: ' + '; '.join(r['errors']) if r['errors'] else ''}",
+                flush=True,
+            )
+            if r["target"]:
+                best_target = n
+            if r["ok"]:
+                best = n
+            else:
+                break
+        print(f"  --workers {workers}: largest count in real time {best}; "
+              f"also with every lag p99 <= 20 ms: {best_target}", flush=True)  # fmt: skip
     print(f"  load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     return 0
 
