@@ -24,20 +24,10 @@ import viser
 import zstandard
 from websockets.asyncio.client import connect
 
+from benchmarks._viser_client import CAMERA
+
 DRAG_HZ = 20.0  # drag updates per second, per tab
 TOOL_PAD = "/ws/tool_grab"  # the tool's draggable pad (app/web/workspace.py)
-CAMERA = {
-    "type": "ViewerCameraMessage",
-    "wxyz": (1.0, 0.0, 0.0, 0.0),
-    "position": (0.0, 0.0, 1.0),
-    "fov": 1.0,
-    "near": 0.01,
-    "far": 100.0,
-    "image_height": 800,
-    "image_width": 1280,
-    "look_at": (0.0, 0.0, 0.0),
-    "up_direction": (0.0, 1.0, 0.0),
-}
 
 
 def page_of(url: str) -> str:
