@@ -32,7 +32,7 @@ def main() -> int:
         time.sleep(1.0)  # past the page start-up
         stalls0 = s.stats.stalls
         lags: list[float] = []
-        s.add_listener(lambda samples: lags.append(s._lag))
+        s.add_listener(lambda samples: lags.append(s.stats.lag))
         stop = threading.Event()
 
         def pointer():

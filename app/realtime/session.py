@@ -41,7 +41,7 @@ import numpy as np
 from app.realtime.commands import Commands
 from app.realtime.history import History
 from app.realtime.loop import Loop, shared
-from app.realtime.timing import LAG_WINDOW, RTF_WINDOW, SessionStats, Timing  # noqa: F401
+from app.realtime.timing import SessionStats, Timing
 from scenes.sample import Sample
 
 log = logging.getLogger(__name__)
@@ -147,12 +147,6 @@ class Session(Generic[W]):
     def running(self) -> bool:
         return self._started and not self._stop.is_set() and self._loop.alive
 
-    def __enter__(self) -> Session[W]:
-        return self.start()
-
-    def __exit__(self, *exc: object) -> None:
-        self.stop()
-
     # ----------------------------------------------------------- inputs
 
     def submit(self, fn: Callable[[W], Any]) -> Future:
@@ -233,15 +227,12 @@ class Session(Generic[W]):
         with self._lock:
             return self._stats_locked()
 
-    def lag_percentile(self, q: float) -> float:
-        """Percentile q (0-100) of the lags of the last LAG_WINDOW batches, s."""
+    def lag_percentile(self, q: float, last_s: float | None = None) -> float:
+        """Percentile q (0-100) of the lags of the batches of the last `last_s` s of
+        wall time (default: the last LAG_WINDOW batches), s."""
+        last = None if last_s is None else round(last_s / self._loop.period)
         with self._lock:
-            return self._timing.lag_percentile(q)
-
-    def lags(self) -> np.ndarray:
-        """The lags of the last LAG_WINDOW batches (unordered), s."""
-        with self._lock:
-            return self._timing.lags()
+            return self._timing.lag_percentile(q, last)
 
     # ----------------------------------------------------------- the batch
 
@@ -305,11 +296,6 @@ class Session(Generic[W]):
             self._history.append(samples, world.T)
         self._timing.mark(now, world.t)
         return samples
-
-    @property
-    def _lag(self) -> float:
-        """The lag before the last batch, s (benchmarks read it from a listener)."""
-        return self._timing.lag
 
     def _stats_locked(self) -> SessionStats:
         return self._timing.stats(self._world.t, paused=self._paused, error=self._error)

@@ -78,16 +78,14 @@ class Timing:
                 return (s1 - s0) / (w1 - w0)
         return 0.0
 
-    def lags(self) -> np.ndarray:
-        """The lags of the last LAG_WINDOW batches (unordered), s."""
-        return self._lags[: min(self._n_lags, LAG_WINDOW)].copy()
-
-    def lag_percentile(self, q: float) -> float:
-        """Percentile q (0-100) of the lags of the last LAG_WINDOW batches, s."""
-        n = min(self._n_lags, LAG_WINDOW)
+    def lag_percentile(self, q: float, last: int | None = None) -> float:
+        """Percentile q (0-100) of the lags of the last `last` batches (default and at
+        most LAG_WINDOW), s; 0 before the first batch."""
+        n = min(self._n_lags, LAG_WINDOW if last is None else max(1, min(int(last), LAG_WINDOW)))
         if n == 0:
             return 0.0
-        return float(np.percentile(self._lags[:n], q))
+        newest = (self._n_lags - 1) % LAG_WINDOW
+        return float(np.percentile(self._lags[(newest - np.arange(n)) % LAG_WINDOW], q))
 
     def stats(self, sim_time: float, *, paused: bool, error: str | None) -> SessionStats:
         return SessionStats(

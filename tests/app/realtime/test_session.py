@@ -221,3 +221,21 @@ def test_bad_construction():
         Session(CountingWorld(), batch_period=0)
     with pytest.raises(ValueError, match="max_catchup"):
         Session(CountingWorld(), max_catchup=math.nan)
+
+
+def test_lag_percentile_of_the_recent_batches_only():
+    from app.realtime.timing import LAG_WINDOW, Timing
+
+    t = Timing()
+    for _ in range(100):
+        t.record_batch(1, 0.5, stalled=False)  # an old slow spell
+    for _ in range(50):
+        t.record_batch(1, 0.001, stalled=False)
+    assert t.lag_percentile(99) == 0.5  # the whole window
+    assert t.lag_percentile(99, last=50) == 0.001  # the last 50 batches
+    assert t.lag_percentile(50, last=10**9) == 0.5  # at most the window
+    for _ in range(LAG_WINDOW):  # the ring wraps: the newest are still the last ones
+        t.record_batch(1, 0.002, stalled=False)
+    t.record_batch(1, 0.3, stalled=False)
+    assert t.lag_percentile(100, last=1) == 0.3
+    assert t.lag_percentile(100, last=2) == 0.3 and t.lag_percentile(0, last=2) == 0.002
