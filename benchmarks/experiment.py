@@ -33,26 +33,13 @@ from app.lab.experiment import (  # noqa: E402
 from scenes.presets import get_experiment  # noqa: E402
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--experiments", nargs="+", default=["I", "II", "III", "IV"])
-    p.add_argument("--workers", type=int, default=None, help="default: the cores")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--no-together", action="store_true", help="skip the run of all in one pool")
-    p.add_argument("--json", action="store_true")
-    args = p.parse_args(argv)
-    workers = args.workers or default_workers()
+def _one_by_one(names: list[str], seed: int, workers: int) -> dict[str, dict]:
+    """Each experiment alone: its figures, and the totals as "one_by_one"."""
     out: dict[str, dict] = {}
-    ready = []
     total_wall = total_sim = total_cpu = 0.0
-    for name in args.experiments:
-        blocked = device_unavailable(name)
-        if blocked:
-            out[name] = {"blocked": blocked}
-            continue
-        ready.append(name)
+    for name in names:
         t0 = time.perf_counter()
-        r = run_experiment(name, seed=args.seed, workers=workers)["run"]
+        r = run_experiment(name, seed=seed, workers=workers)["run"]
         wall = time.perf_counter() - t0
         T = get_experiment(name).T
         sim, cpu = r["sim_time_s"], r["cpu_s"]
@@ -78,18 +65,39 @@ def main(argv: list[str] | None = None) -> int:
         "cpu_s": round(total_cpu, 2),
         "idle_wall_s": round(total_cpu / workers, 2),
     }
+    return out
+
+
+def _together(names: list[str], seed: int, workers: int) -> dict:
+    """All the experiments in one pool."""
+    t0 = time.perf_counter()
+    rs = run_experiments(names, seed=seed, workers=workers)
+    wall = time.perf_counter() - t0
+    sim = sum(r["run"]["sim_time_s"] for r in rs.values())
+    return {
+        "experiments": "+".join(names),
+        "wall_s": round(wall, 2),
+        "sim_s": round(sim, 1),
+        "sim_s_per_wall_s": round(sim / wall, 1),
+        "cpu_s": round(sum(r["run"]["cpu_s"] for r in rs.values()), 2),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--experiments", nargs="+", default=["I", "II", "III", "IV"])
+    p.add_argument("--workers", type=int, default=None, help="default: the cores")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-together", action="store_true", help="skip the run of all in one pool")
+    p.add_argument("--json", action="store_true")
+    args = p.parse_args(argv)
+    workers = args.workers or default_workers()
+    blocked = {name: device_unavailable(name) for name in args.experiments}
+    ready = [name for name in args.experiments if not blocked[name]]
+    out: dict[str, dict] = {name: {"blocked": why} for name, why in blocked.items() if why}
+    out.update(_one_by_one(ready, args.seed, workers))
     if ready and not args.no_together:
-        t0 = time.perf_counter()
-        rs = run_experiments(ready, seed=args.seed, workers=workers)
-        wall = time.perf_counter() - t0
-        sim = sum(r["run"]["sim_time_s"] for r in rs.values())
-        out["together"] = {
-            "experiments": "+".join(ready),
-            "wall_s": round(wall, 2),
-            "sim_s": round(sim, 1),
-            "sim_s_per_wall_s": round(sim / wall, 1),
-            "cpu_s": round(sum(r["run"]["cpu_s"] for r in rs.values()), 2),
-        }
+        out["together"] = _together(ready, args.seed, workers)
     out["load_1min"] = {"after": round(os.getloadavg()[0], 2)}
     if args.json:
         print(json.dumps(out))

@@ -35,8 +35,8 @@ def _median_us(fn, steps: int, blocks: int = 15) -> tuple[float, float]:
     return statistics.median(wall), statistics.median(cpu)
 
 
-def bench(steps: int = 20_000) -> dict[str, tuple[float, float]]:
-    """Median (wall, CPU) cost in us of each piece of a five-bar sample."""
+def _pieces() -> list[tuple[str, object]]:
+    """(name, fn(n): run that piece n times) for each piece of a five-bar sample."""
     dev = FiveBar(T=0.001, p=(0.0, -0.06))
     kin = dev.kinematics
     k = [0]
@@ -86,8 +86,7 @@ def bench(steps: int = 20_000) -> dict[str, tuple[float, float]]:
         for _ in range(n):
             still.step()
 
-    out = {}
-    for name, fn in (
+    return [
         ("device step", drag),
         ("measurement (fk + pinocchio J)", measure),
         ("  fk only", fk),
@@ -95,7 +94,13 @@ def bench(steps: int = 20_000) -> dict[str, tuple[float, float]]:
         ("torque-limited PSMC law", law),
         ("world step (Exp. II, C2, scripted)", world_step),
         ("world step (Exp. I, C2, hand still)", still_step),
-    ):
+    ]
+
+
+def bench(steps: int = 20_000) -> dict[str, tuple[float, float]]:
+    """Median (wall, CPU) cost in us of each piece of a five-bar sample."""
+    out = {}
+    for name, fn in _pieces():
         fn(200)  # warm up
         out[name] = _median_us(fn, steps)
     return out
