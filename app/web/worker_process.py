@@ -1,0 +1,238 @@
+"""One worker process of `serve --workers N`: a `DemoServer` on its own port.
+
+`worker_main(spec, conn)` is the process's entry point (multiprocessing,
+spawn). It loads the `--law`s, starts the `DemoServer` (its share of the
+session limit), gives its tabs their own file names (`record_path`,
+`toggle_label`), and sends the parent a message over `conn` (a
+multiprocessing Connection):
+
+    {"type": "ready" | "report", "worker": k, "generation": g, "port": ..., "pid": ...,
+     "sessions": n, "connects": c, "addresses": [...], "tabs": [per-session stats]}
+
+once it serves ("ready") and then every `REPORT_PERIOD` ("report"); or
+{"type": "failed", "error": one line, "port_in_use": bool} if it cannot start
+(exit status 2). It stops cleanly (every recording closed) on SIGTERM or when the
+parent goes away (its end of `conn` closes); Ctrl-C is the parent's to handle.
+
+A restarted worker (generation g > 0) tells each tab that reconnects to it
+from an earlier generation (the front's cookie `worker_cookie(port)` says
+which one sent it there) that this is a fresh session.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import os
+import signal
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import SimpleNamespace
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from app.web.server import DemoServer
+
+log = logging.getLogger(__name__)
+
+REPORT_PERIOD = 1.0  # wall time between reports to the parent, s
+NOTE_WAIT = 30.0  # s to wait for a reconnected tab's session before giving up on its note
+STALE_NOTE = (
+    "**The worker serving this tab stopped; this is a fresh session** "
+    "(worker {k}, restarted). Settings and results of the old session are gone."
+)
+
+
+@dataclass(frozen=True)
+class WorkerSpec:
+    """What one worker process serves (picklable: it crosses to the child)."""
+
+    number: int  # 1..N
+    host: str
+    port: int  # 0: the system picks
+    server: dict = field(default_factory=dict)  # DemoServer keyword arguments
+    next_free_port: bool = False
+    generation: int = 0  # 0, then 1, 2, ... after restarts
+    record: str | None = None  # --record PATH.rrd as given (this worker's name: record_path)
+    rerun: str = "off"
+    laws: tuple[str, ...] = ()
+    log_level: int = logging.INFO
+
+    def restarted(self, port: int) -> WorkerSpec:
+        """The spec of this worker's next start, on the port it had."""
+        return dataclasses.replace(
+            self, port=port, next_free_port=False, generation=self.generation + 1
+        )
+
+
+def record_path(base: str | os.PathLike[str], number: int, generation: int = 0) -> Path:
+    """Worker k's `--record` file: worker 1 uses PATH.rrd itself (as one process
+    would), worker k >= 2 PATH-wk.rrd; a restarted worker adds -restartG."""
+    base = Path(base)
+    tag = "" if number == 1 else f"-w{number}"
+    if generation:
+        tag = f"-w{number}-restart{generation}"
+    return base.with_name(f"{base.stem}{tag}{base.suffix}")
+
+
+def toggle_label(label: str, number: int) -> str:
+    """The Record toggle's file prefix in worker k: `tab3` in worker 1, `w2-tab3` in worker 2."""
+    return label if number == 1 else f"w{number}-{label}"
+
+
+def worker_cookie(port: int) -> str:
+    """The cookie the front sets with a redirect to the worker on `port`: the
+    generation it sent the tab to."""
+    return f"haptic_guide_worker_{port}"
+
+
+def _finite(x: object) -> object:
+    return x if not isinstance(x, float) or math.isfinite(x) else None
+
+
+def tab_stats(client_id: int, session: object) -> dict[str, object]:
+    """One session's timing (`SessionStats` fields, lag_p99) for the parent's /stats.json."""
+    st = dataclasses.asdict(session.stats)
+    st["lag_p99"] = float(session.lag_percentile(99))
+    return {"client": client_id, **{k: _finite(v) for k, v in st.items()}}
+
+
+class _Worker:
+    """The running worker: its server, its hooks, its reports."""
+
+    def __init__(self, spec: WorkerSpec, server: DemoServer, conn) -> None:
+        self.spec, self.server, self.conn = spec, server, conn
+        self.connects = 0  # clients seen connecting (the front settles pending redirects)
+        self.close_telemetry = None
+        if spec.record is not None or spec.rerun != "off":
+            from app.telemetry.feed import attach_to_server
+
+            record = record_path(spec.record, spec.number, spec.generation) if spec.record else None
+            self.close_telemetry = attach_to_server(
+                server, SimpleNamespace(record=record, rerun=spec.rerun)
+            )
+        server.session_hooks.append(self._name_toggle)
+        server.viser.on_client_connect(self._on_connect)
+
+    def _name_toggle(self, tab: object) -> None:
+        recorder = getattr(tab, "recorder", None)
+        if recorder is not None:
+            recorder.label = toggle_label(recorder.label, self.spec.number)
+
+    async def _on_connect(self, client) -> None:
+        """viser's connect callback (on its loop): count it; note a tab from an earlier
+        generation of this worker."""
+        from app.web.front_door import CONNECTION
+
+        self.connects += 1
+        if not self.spec.generation:
+            return
+        request = getattr(CONNECTION.get(), "request", None)
+        cookies = _cookies(request.headers.get("Cookie") if request is not None else None)
+        sent_to = cookies.get(worker_cookie(self.server.port))
+        if sent_to is not None and sent_to != str(self.spec.generation):
+            threading.Thread(target=self._note, args=(client.client_id,), daemon=True).start()
+
+    def _note(self, cid: int) -> None:
+        end = time.monotonic() + NOTE_WAIT
+        while time.monotonic() < end:
+            tab = self.server.tabs.get(cid)
+            if tab is not None and tab.session.running:
+                time.sleep(0.5)  # after the tab's own start-up notes
+                tab.page.show_note(STALE_NOTE.format(k=self.spec.number))
+                log.info("tab %s: reconnected after a restart of this worker", cid)
+                return
+            time.sleep(0.1)
+
+    def report(self, kind: str = "report") -> dict[str, object]:
+        server = self.server
+        tabs = list(server.tabs.items())
+        stats = []
+        for cid, tab in tabs:
+            try:
+                stats.append(tab_stats(cid, tab.session))
+            except Exception:  # a tab closing meanwhile
+                log.debug("no stats for tab %s", cid, exc_info=True)
+        return {
+            "type": kind,
+            "worker": self.spec.number,
+            "generation": self.spec.generation,
+            "port": server.port,
+            "pid": os.getpid(),
+            "sessions": len(tabs),
+            "connects": self.connects,
+            "addresses": list(server.addresses.values()),
+            "tabs": stats,
+        }
+
+    def stop(self) -> None:
+        self.server.stop()
+        if self.close_telemetry is not None:
+            self.close_telemetry()
+
+
+def _cookies(header: str | None) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for part in (header or "").split(";"):
+        name, sep, value = part.strip().partition("=")
+        if sep:
+            out[name] = value
+    return out
+
+
+def _watch_parent(conn, done: threading.Event) -> None:
+    """Stop when the parent's end of the pipe closes (the parent exited or was killed)."""
+    try:
+        while not done.is_set():
+            if conn.poll(0.5):
+                conn.recv()  # nothing is sent this way; EOF is the message
+    except (EOFError, OSError):
+        pass
+    done.set()
+
+
+def _start(spec: WorkerSpec) -> DemoServer:
+    from app.web.server import DemoServer
+
+    if spec.laws:
+        from controllers import load_law
+
+        for law in spec.laws:
+            load_law(law)
+    return DemoServer(
+        spec.host, spec.port, verbose=False, next_free_port=spec.next_free_port, **spec.server
+    )
+
+
+def worker_main(spec: WorkerSpec, conn) -> None:
+    """The worker process: serve until SIGTERM or the parent goes; exit 2 if it cannot start."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C: the parent stops the workers
+    done = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: done.set())
+    logging.basicConfig(
+        level=spec.log_level,
+        format=f"%(levelname)s worker {spec.number} %(name)s: %(message)s",
+    )
+    from app.web.front_door import PortInUse
+
+    try:
+        server = _start(spec)
+    except (ValueError, OSError, RuntimeError) as exc:
+        conn.send({"type": "failed", "error": str(exc), "port_in_use": isinstance(exc, PortInUse)})
+        conn.close()
+        sys.exit(2)
+    worker = _Worker(spec, server, conn)
+    threading.Thread(target=_watch_parent, args=(conn, done), daemon=True).start()
+    try:
+        conn.send(worker.report("ready"))
+        while not done.wait(REPORT_PERIOD):
+            conn.send(worker.report())
+    except (BrokenPipeError, OSError):
+        pass  # the parent went away: stop
+    finally:
+        worker.stop()
+        log.info("stopped")
