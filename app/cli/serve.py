@@ -15,11 +15,12 @@ controller menu offers it with its parameters.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import signal
 import sys
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 from app.cli.paths import add_law_arg, load_law_args, recordings_dir, rrd_output
 from app.web.capacity import (
@@ -43,6 +44,17 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="open the interactive guidance demonstrator in the browser",
         description="Serve the web demonstrator: drag the guided tool, feel PSMC.",
     )
+    _add_network_args(p)
+    _add_limit_args(p)
+    _add_scene_args(p)
+    _add_recording_args(p)
+    add_law_arg(p)
+    p.set_defaults(func=run)
+    return p
+
+
+def _add_network_args(p: argparse.ArgumentParser) -> None:
+    """--host, --port, --token."""
     p.add_argument(
         "--host",
         default="127.0.0.1",
@@ -62,9 +74,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="join token (default: none on loopback, a random one otherwise); "
         "given, it is needed on loopback too",
     )
+
+
+def _add_limit_args(p: argparse.ArgumentParser) -> None:
+    """Sessions in all, per address, idle pause and free (for the whole server)."""
     p.add_argument("--max-sessions", type=_count, default=DEFAULT_MAX_SESSIONS, metavar="N",
-                   help=f"sessions at once (default {DEFAULT_MAX_SESSIONS}, from "
-                   "benchmarks/serve_sessions.py; see README)")  # fmt: skip
+                   help=f"sessions at once (default {DEFAULT_MAX_SESSIONS}, "
+                   "from benchmarks/serve_sessions.py; see README)")  # fmt: skip
     p.add_argument("--max-sessions-per-address", type=_count, default=DEFAULT_MAX_PER_ADDRESS,
                    metavar="N", help="sessions from one client address "
                    f"(default {DEFAULT_MAX_PER_ADDRESS})")  # fmt: skip
@@ -74,12 +90,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--idle-timeout", type=_seconds, default=DEFAULT_IDLE_FREE_S, metavar="S",
                    help="free a session after S s without input "
                    f"(default {DEFAULT_IDLE_FREE_S:g}; 0: never)")  # fmt: skip
-    p.add_argument("--max-recording-mb", type=_megabytes, default=DEFAULT_MAX_BYTES / MB,
-                   metavar="MB", help="size cap of one Record-toggle recording "
-                   f"(default {DEFAULT_MAX_BYTES / MB:g} MB)")  # fmt: skip
-    p.add_argument("--recordings-budget-mb", type=_megabytes, default=DEFAULT_BUDGET_BYTES / MB,
-                   metavar="MB", help="all .rrd files in the recordings folder together "
-                   f"(default {DEFAULT_BUDGET_BYTES / MB:g} MB)")  # fmt: skip
+
+
+def _add_scene_args(p: argparse.ArgumentParser) -> None:
+    """--scene, --setting: what every new tab starts with."""
     p.add_argument(
         "--scene",
         default=DEFAULT_SCENE,
@@ -88,9 +102,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "or an experiment I-IV (default positioning)",
     )
     p.add_argument("--setting", default="C2", help="starting setting C0-C5 or PD (default C2)")
+
+
+def _add_recording_args(p: argparse.ArgumentParser) -> None:
+    """--record, --recordings and their caps, --rerun."""
     p.add_argument(
-        "--record", type=rrd_output, default=None, metavar="PATH.rrd", help="record to one .rrd"
-    )
+        "--record", type=rrd_output, default=None, metavar="PATH.rrd",
+        help="record every tab: the first to PATH.rrd, later ones to PATH-2.rrd, ...",
+    )  # fmt: skip
     p.add_argument(
         "--recordings",
         type=recordings_dir,
@@ -99,6 +118,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="folder for the page's Record toggle, one timestamped .rrd per recording "
         f"(default {DEFAULT_RECORDINGS}/ in the current folder, created on first use)",
     )
+    p.add_argument("--max-recording-mb", type=_megabytes, default=DEFAULT_MAX_BYTES / MB,
+                   metavar="MB", help="size cap of one Record-toggle recording "
+                   f"(default {DEFAULT_MAX_BYTES / MB:g} MB)")  # fmt: skip
+    p.add_argument("--recordings-budget-mb", type=_megabytes, default=DEFAULT_BUDGET_BYTES / MB,
+                   metavar="MB", help="all .rrd files in the recordings folder together "
+                   f"(default {DEFAULT_BUDGET_BYTES / MB:g} MB)")  # fmt: skip
     p.add_argument(
         "--rerun",
         default="web",
@@ -106,9 +131,6 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="live rerun plots: web viewer on 127.0.0.1 linked from the page (default), "
         "native viewer (spawn), or off",
     )
-    add_law_arg(p)
-    p.set_defaults(func=run)
-    return p
 
 
 def _port(text: str) -> int | str:
@@ -170,53 +192,86 @@ def attach_telemetry(server: DemoServer, args: argparse.Namespace) -> Callable[[
 def run(args: argparse.Namespace) -> int:
     """Serve until Ctrl-C or SIGTERM. Returns the exit status."""
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    port = getattr(args, "port", 8080)
     try:
         load_law_args(args)  # before anything starts: the pages build their menus from the table
-        limits = Limits(
-            max_sessions=getattr(args, "max_sessions", DEFAULT_MAX_SESSIONS),
-            max_per_address=getattr(args, "max_sessions_per_address", DEFAULT_MAX_PER_ADDRESS),
-            idle_pause_s=getattr(args, "idle_pause", DEFAULT_IDLE_PAUSE_S),
-            idle_free_s=getattr(args, "idle_timeout", DEFAULT_IDLE_FREE_S),
-        )
+        limits = _limits(args)
         server = DemoServer(
             args.host,
-            8080 if port == "auto" else port,
-            args.scene,
-            args.setting,
+            8080 if getattr(args, "port", 8080) == "auto" else getattr(args, "port", 8080),
             verbose=False,
-            recordings=getattr(args, "recordings", None) or DEFAULT_RECORDINGS,
-            token=getattr(args, "token", None) or None,
-            next_free_port=port == "auto",
-            limits=limits,
-            max_recording_bytes=round(
-                getattr(args, "max_recording_mb", DEFAULT_MAX_BYTES / MB) * MB
-            ),
-            recordings_budget_bytes=round(
-                getattr(args, "recordings_budget_mb", DEFAULT_BUDGET_BYTES / MB) * MB
-            ),
+            next_free_port=getattr(args, "port", 8080) == "auto",
+            **_server_kwargs(args, limits),
         )
     except (ValueError, OSError) as exc:
-        print(f"haptic-guide serve: error: {exc}", file=sys.stderr, flush=True)
-        return 2
+        return _error(exc)
     close_telemetry = attach_telemetry(server, args)
+    with _sigterm() as done:
+        _say_open(server.url, server.local_url)
+        try:
+            _wait(done)
+        finally:
+            server.stop()
+            if close_telemetry is not None:
+                close_telemetry()
+            print("haptic-guide: stopped", flush=True)
+    return 0
+
+
+def _limits(args: argparse.Namespace) -> Limits:
+    return Limits(
+        max_sessions=getattr(args, "max_sessions", DEFAULT_MAX_SESSIONS),
+        max_per_address=getattr(args, "max_sessions_per_address", DEFAULT_MAX_PER_ADDRESS),
+        idle_pause_s=getattr(args, "idle_pause", DEFAULT_IDLE_PAUSE_S),
+        idle_free_s=getattr(args, "idle_timeout", DEFAULT_IDLE_FREE_S),
+    )
+
+
+def _server_kwargs(args: argparse.Namespace, limits: Limits) -> dict:
+    """The `DemoServer` keyword arguments of these flags (host and port aside)."""
+    return {
+        "scene": args.scene,
+        "setting": args.setting,
+        "recordings": getattr(args, "recordings", None) or DEFAULT_RECORDINGS,
+        "token": getattr(args, "token", None) or None,
+        "limits": limits,
+        "max_recording_bytes": round(
+            getattr(args, "max_recording_mb", DEFAULT_MAX_BYTES / MB) * MB
+        ),
+        "recordings_budget_bytes": round(
+            getattr(args, "recordings_budget_mb", DEFAULT_BUDGET_BYTES / MB) * MB
+        ),
+    }
+
+
+def _error(exc: Exception) -> int:
+    print(f"haptic-guide serve: error: {exc}", file=sys.stderr, flush=True)
+    return 2
+
+
+def _say_open(url: str, local_url: str) -> None:
+    print(f"haptic-guide: open {url} in a browser (Ctrl-C to stop)", flush=True)
+    if url != local_url:
+        print(f"haptic-guide: on this machine: {local_url}", flush=True)
+
+
+@contextlib.contextmanager
+def _sigterm() -> Iterator[threading.Event]:
+    """SIGTERM sets the event (instead of ending the process) inside the block."""
     done = threading.Event()
     previous = signal.signal(signal.SIGTERM, lambda *_: done.set())
-    print(f"haptic-guide: open {server.url} in a browser (Ctrl-C to stop)", flush=True)
-    if server.url != server.local_url:
-        print(f"haptic-guide: on this machine: {server.local_url}", flush=True)
+    try:
+        yield done
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _wait(done: threading.Event) -> None:
+    """Until Ctrl-C or `done`."""
     try:
         while not done.wait(0.5):
             pass
     except KeyboardInterrupt:
         pass
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-        server.stop()
-        if close_telemetry is not None:
-            close_telemetry()
-        print("haptic-guide: stopped", flush=True)
-    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
