@@ -5,18 +5,26 @@ haptic-guide serve [--host 127.0.0.1] [--port 8080|0|auto] [--scene NAME]
                    [--recordings DIR] [--token TOKEN] [--max-sessions N]
                    [--max-sessions-per-address N] [--idle-pause S] [--idle-timeout S]
                    [--max-recording-mb MB] [--recordings-budget-mb MB]
-                   [--law pkg.module:LAW | --law path/file.py:LAW ...]
+                   [--law pkg.module:LAW | --law path/file.py:LAW ...] [--workers N]
 
 Each `--law` is loaded and checked before the server starts (a bad one: one
 line on stderr, exit status 2) and joins the table of laws, so every tab's
 controller menu offers it with its parameters.
+
+`--workers N` (default: one per core, at most --max-sessions): with N > 1 this
+process is the front on --port (`app.web.front_page`), each new tab is sent to
+the least-loaded of N worker processes (`app.web.workers`), each a DemoServer
+on a port of its own with its share of --max-sessions. `--workers 1` is one
+DemoServer on --port, as before.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import logging
+import os
 import signal
 import sys
 import threading
@@ -54,7 +62,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def _add_network_args(p: argparse.ArgumentParser) -> None:
-    """--host, --port, --token."""
+    """--host, --port, --token, --workers."""
     p.add_argument(
         "--host",
         default="127.0.0.1",
@@ -66,7 +74,8 @@ def _add_network_args(p: argparse.ArgumentParser) -> None:
         type=_port,
         default=8080,
         help="port 1-65535 (default 8080; taken: an error); 0: a free port picked by the "
-        "system; auto: the first free port from 8080 up",
+        "system; auto: the first free port from 8080 up. With --workers N > 1 the workers "
+        "listen on the next N ports (or free ones for 0 and auto)",
     )
     p.add_argument(
         "--token",
@@ -74,15 +83,20 @@ def _add_network_args(p: argparse.ArgumentParser) -> None:
         help="join token (default: none on loopback, a random one otherwise); "
         "given, it is needed on loopback too",
     )
+    cores = _cores()
+    p.add_argument("--workers", type=_workers, default=None, metavar="N",
+                   help=f"server processes, each with its share of the tabs behind the one URL "
+                   f"(default: one per core, {cores} here, at most --max-sessions; at most "
+                   f"{cores}); 1: one process on --port")  # fmt: skip
 
 
 def _add_limit_args(p: argparse.ArgumentParser) -> None:
     """Sessions in all, per address, idle pause and free (for the whole server)."""
     p.add_argument("--max-sessions", type=_count, default=DEFAULT_MAX_SESSIONS, metavar="N",
-                   help=f"sessions at once (default {DEFAULT_MAX_SESSIONS}, "
+                   help=f"sessions at once, over all workers (default {DEFAULT_MAX_SESSIONS}, "
                    "from benchmarks/serve_sessions.py; see README)")  # fmt: skip
     p.add_argument("--max-sessions-per-address", type=_count, default=DEFAULT_MAX_PER_ADDRESS,
-                   metavar="N", help="sessions from one client address "
+                   metavar="N", help="sessions from one client address, over all workers "
                    f"(default {DEFAULT_MAX_PER_ADDRESS})")  # fmt: skip
     p.add_argument("--idle-pause", type=_seconds, default=DEFAULT_IDLE_PAUSE_S, metavar="S",
                    help="pause a session after S s without input "
@@ -108,7 +122,8 @@ def _add_recording_args(p: argparse.ArgumentParser) -> None:
     """--record, --recordings and their caps, --rerun."""
     p.add_argument(
         "--record", type=rrd_output, default=None, metavar="PATH.rrd",
-        help="record every tab: the first to PATH.rrd, later ones to PATH-2.rrd, ...",
+        help="record every tab: the first to PATH.rrd, later ones to PATH-2.rrd, ...; with "
+        "--workers N > 1 those are worker 1's, worker k writes PATH-wk.rrd, PATH-wk-2.rrd, ...",
     )  # fmt: skip
     p.add_argument(
         "--recordings",
@@ -116,7 +131,8 @@ def _add_recording_args(p: argparse.ArgumentParser) -> None:
         default=None,  # DEFAULT_RECORDINGS, checked on first use (serving needs no writable cwd)
         metavar="DIR",
         help="folder for the page's Record toggle, one timestamped .rrd per recording "
-        f"(default {DEFAULT_RECORDINGS}/ in the current folder, created on first use)",
+        f"(default {DEFAULT_RECORDINGS}/ in the current folder, created on first use; "
+        "tabN-... files, wK-tabN-... from worker K >= 2)",
     )
     p.add_argument("--max-recording-mb", type=_megabytes, default=DEFAULT_MAX_BYTES / MB,
                    metavar="MB", help="size cap of one Record-toggle recording "
@@ -131,6 +147,24 @@ def _add_recording_args(p: argparse.ArgumentParser) -> None:
         help="live rerun plots: web viewer on 127.0.0.1 linked from the page (default), "
         "native viewer (spawn), or off",
     )
+
+
+def _cores() -> int:
+    return os.cpu_count() or 1
+
+
+def _workers(text: str) -> int:
+    """argparse type: a number of worker processes, 1 to the number of cores."""
+    cores = _cores()
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
+    if n > cores:
+        raise argparse.ArgumentTypeError(f"at most the number of cores ({cores}), got {text!r}")
+    return n
 
 
 def _port(text: str) -> int | str:
@@ -195,6 +229,9 @@ def run(args: argparse.Namespace) -> int:
     try:
         load_law_args(args)  # before anything starts: the pages build their menus from the table
         limits = _limits(args)
+        workers = _worker_count(args, limits)
+        if workers > 1:
+            return _serve_workers(args, limits, workers)
         server = DemoServer(
             args.host,
             8080 if getattr(args, "port", 8080) == "auto" else getattr(args, "port", 8080),
@@ -226,6 +263,19 @@ def _limits(args: argparse.Namespace) -> Limits:
     )
 
 
+def _worker_count(args: argparse.Namespace, limits: Limits) -> int:
+    """--workers, or one per core (at most one per session allowed)."""
+    n = getattr(args, "workers", 1)
+    if n is None:
+        return max(1, min(_cores(), limits.max_sessions))
+    if n > limits.max_sessions:
+        raise ValueError(
+            f"--workers {n} is more than --max-sessions {limits.max_sessions}: "
+            "every worker needs at least one session"
+        )
+    return n
+
+
 def _server_kwargs(args: argparse.Namespace, limits: Limits) -> dict:
     """The `DemoServer` keyword arguments of these flags (host and port aside)."""
     return {
@@ -241,6 +291,58 @@ def _server_kwargs(args: argparse.Namespace, limits: Limits) -> dict:
             getattr(args, "recordings_budget_mb", DEFAULT_BUDGET_BYTES / MB) * MB
         ),
     }
+
+
+def _serve_workers(args: argparse.Namespace, limits: Limits, n: int) -> int:
+    """--workers N > 1: N worker processes behind the front (`app.web.front_page`)."""
+    from app.web.balance import Balancer, shares
+    from app.web.front_door import is_loopback, new_token
+    from app.web.front_page import FrontServer
+    from app.web.worker_process import WorkerSpec
+    from app.web.workers import WorkerFailed, WorkerPool
+
+    port = getattr(args, "port", 8080)
+    if port not in (0, "auto") and port + n > 65535:
+        raise ValueError(f"--port {port}: the {n} workers need the ports above it, up to 65535")
+    kwargs = _server_kwargs(args, limits)
+    if kwargs["token"] is None and not is_loopback(args.host):
+        kwargs["token"] = new_token()  # one token for the front and every worker
+    front = FrontServer(args.host, 8080 if port == "auto" else port, kwargs["token"],
+                        next_free_port=port == "auto")  # fmt: skip
+    split = shares(limits.max_sessions, n)
+    specs = [
+        WorkerSpec(
+            number=k,
+            host=args.host,
+            port=0 if port == 0 else front.port + k,
+            next_free_port=port == "auto",
+            server={**kwargs, "limits": dataclasses.replace(limits, max_sessions=split[k - 1])},
+            record=getattr(args, "record", None),
+            rerun=getattr(args, "rerun", "off") or "off",
+            laws=tuple(getattr(args, "law", None) or ()),
+        )
+        for k in range(1, n + 1)
+    ]
+    pool = WorkerPool(specs, Balancer(limits, split))
+    with _sigterm() as done:
+        try:
+            pool.start()
+        except (WorkerFailed, KeyboardInterrupt) as exc:
+            front.stop()
+            if isinstance(exc, KeyboardInterrupt):
+                raise
+            return _error(exc)
+        try:
+            front.serve(pool)
+            print(f"haptic-guide: {n} workers on ports {', '.join(map(str, pool.ports))}",
+                  flush=True)  # fmt: skip
+            _say_open(front.url, front.local_url)
+            status = _wait(done, pool.exhausted)
+        finally:
+            front.stop()
+            pool.stop()
+            print("haptic-guide: stopped", flush=True)
+    return status
 
 
 def _error(exc: Exception) -> int:
@@ -265,13 +367,17 @@ def _sigterm() -> Iterator[threading.Event]:
         signal.signal(signal.SIGTERM, previous)
 
 
-def _wait(done: threading.Event) -> None:
-    """Until Ctrl-C or `done`."""
+def _wait(done: threading.Event, failed: threading.Event | None = None) -> int:
+    """Until Ctrl-C or `done` (0), or `failed` (1: every worker gone)."""
     try:
         while not done.wait(0.5):
-            pass
+            if failed is not None and failed.is_set():
+                print("haptic-guide serve: error: no worker left (see above)",
+                      file=sys.stderr, flush=True)  # fmt: skip
+                return 1
     except KeyboardInterrupt:
         pass
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
