@@ -1,0 +1,110 @@
+"""`serve --workers N` on the command line: the flag, its errors, and --workers 1 as before."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import http.client
+import os
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from app.cli.serve import _worker_count, add_parser
+from app.web.capacity import Limits
+from tests.support.serving import serving
+
+ROOT = str(Path(__file__).resolve().parents[3])
+CORES = os.cpu_count() or 1
+
+
+def _parse(*argv: str) -> argparse.Namespace:
+    parser = argparse.ArgumentParser()
+    add_parser(parser.add_subparsers(dest="command"))
+    return parser.parse_args(["serve", *argv])
+
+
+def _run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "app", "serve", *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+
+
+def test_workers_default_to_one_per_core_but_not_more_than_sessions():
+    args = _parse()
+    assert args.workers is None
+    assert _worker_count(args, Limits()) == min(CORES, Limits().max_sessions)
+    assert _worker_count(args, Limits(max_sessions=1)) == 1
+    assert _worker_count(_parse("--workers", "1"), Limits()) == 1
+
+
+@pytest.mark.parametrize(
+    ("value", "why"),
+    [
+        ("0", "must be a whole number >= 1, got '0'"),
+        ("-1", "must be a whole number >= 1, got '-1'"),
+        ("two", "must be a whole number >= 1, got 'two'"),
+        ("1.5", "must be a whole number >= 1, got '1.5'"),
+        (str(CORES + 1), f"at most the number of cores ({CORES}), got '{CORES + 1}'"),
+    ],
+)
+def test_a_bad_worker_count_is_one_clear_line_and_exit_2(value, why):
+    r = _run("--workers", value)
+    assert r.returncode == 2 and f"argument --workers: {why}" in r.stderr
+    assert "haptic-guide: open" not in r.stdout
+
+
+@pytest.mark.skipif(CORES < 2, reason="needs 2 cores for 2 workers")
+def test_more_workers_than_sessions_or_ports_is_an_error():
+    r = _run("--workers", "2", "--max-sessions", "1")
+    assert r.returncode == 2 and r.stderr.strip().splitlines()[-1] == (
+        "haptic-guide serve: error: --workers 2 is more than --max-sessions 1: "
+        "every worker needs at least one session"
+    )
+    r = _run("--workers", "2", "--port", "65535")
+    assert r.returncode == 2 and "the 2 workers need the ports above it" in r.stderr
+
+
+@pytest.mark.skipif(CORES < 2, reason="needs 2 cores for 2 workers")
+def test_a_taken_worker_port_is_an_error_before_the_url_is_printed():
+    with _taken_port_after_a_free_one() as taken:
+        r = _run("--workers", "2", "--port", str(taken - 1), "--rerun", "off")
+    assert r.returncode == 2 and "haptic-guide: open" not in r.stdout
+    assert r.stderr.strip().splitlines()[-1] == (
+        f"haptic-guide serve: error: worker 1: port {taken} on 127.0.0.1 is in use "
+        "(--port 0 or auto: a free one)"
+    ), r.stderr
+
+
+@contextlib.contextmanager
+def _taken_port_after_a_free_one():
+    """A listening port whose port below it is free (the front's; worker 1 is refused)."""
+    for _ in range(20):
+        with socket.socket() as blocker:
+            blocker.bind(("127.0.0.1", 0))
+            blocker.listen()
+            taken = blocker.getsockname()[1]
+            with socket.socket() as probe:
+                try:
+                    probe.bind(("127.0.0.1", taken - 1))
+                except OSError:
+                    continue
+            yield taken
+            return
+    pytest.skip("no free port below a taken one")
+
+
+def test_workers_1_is_one_server_on_the_port_as_before():
+    with serving("--workers", "1", "--port", "0", "--rerun", "off") as (proc, line):
+        assert line.startswith("haptic-guide: open http://127.0.0.1:")
+        port = int(line.split()[2].rsplit(":", 1)[1])
+        conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
+        conn.request("GET", "/")
+        r = conn.getresponse()
+        assert r.status == 200 and b"<html" in r.read().lower()  # the page itself, no redirect
+        conn.close()
+        children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
+        if children.exists():
+            assert children.read_text().split() == []  # one process

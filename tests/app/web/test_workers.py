@@ -1,0 +1,278 @@
+"""`serve --workers N`: the least-loaded choice, the front's redirect (real HTTP against
+the real front server), the file names per worker, and real worker processes (raw
+websocket clients, no browser): different workers, /stats.json, a worker killed."""
+
+from __future__ import annotations
+
+import http.client
+import json
+import os
+import re
+import signal
+import socket
+import threading
+import urllib.parse
+
+import pytest
+
+from app.web.balance import PENDING_S, STALE_S, Balancer, Load, shares
+from app.web.capacity import Limits
+from app.web.front_door import PortInUse
+from app.web.front_page import FrontServer, with_token
+from app.web.worker_process import record_path, toggle_label, worker_cookie
+from app.web.workers import exit_status
+from tests.support.raw_client import become_a_tab, connect, drain
+from tests.support.serving import serving
+from tests.support.waiting import until
+
+
+def _ready(balancer: Balancer, now: float = 0.0, **sessions: int) -> Balancer:
+    """Every worker reports (w1=2: worker 1 has two sessions from address 'x')."""
+    for k, load in balancer.loads.items():
+        n = sessions.get(f"w{k}", 0)
+        load.report(n, ["x"] * n, n, now)
+    return balancer
+
+
+# -- the choice --------------------------------------------------------------------
+
+
+def test_shares_split_the_server_limit_over_the_workers():
+    assert shares(8, 2) == [4, 4] and shares(9, 2) == [5, 4] and shares(3, 3) == [1, 1, 1]
+    assert sum(shares(41, 6)) == 41
+    with pytest.raises(ValueError, match="--max-sessions 1 is less than --workers 2"):
+        shares(1, 2)
+
+
+def test_the_least_loaded_worker_gets_the_tab_ties_to_the_lower_number():
+    b = _ready(Balancer(Limits(max_sessions=12, max_per_address=12), [4, 4, 4]), w1=2, w3=1)
+    assert b.choose("a", 0.0) == (2, None)  # w2 has none
+    assert b.choose("b", 0.0) == (2, None)  # w2 has one pending, w3 one session: tie, w3 > w2
+    assert b.choose("c", 0.0) == (3, None)  # w1 2, w2 2 (pending), w3 1
+    assert [load.load for load in b.loads.values()] == [2, 2, 2]
+
+
+def test_two_tabs_right_after_each_other_land_on_different_workers():
+    b = _ready(Balancer(Limits(), [4, 4]))
+    first, _ = b.choose("127.0.0.1", 0.0)
+    second, _ = b.choose("127.0.0.1", 0.1)  # before the first has connected
+    assert {first, second} == {1, 2}
+
+
+def test_a_pending_redirect_settles_when_it_connects_or_after_a_while():
+    load = Load(1, share=4)
+    load.report(0, [], 0, 0.0)
+    load.pending.extend([(0.0, "a"), (1.0, "b")])
+    load.report(1, ["a"], 1, 1.5)  # one connect: the oldest pending redirect is the session
+    assert load.load == 2 and list(load.pending) == [(1.0, "b")]
+    load.report(1, ["a"], 1, 1.0 + PENDING_S + 0.1)  # never connected: forgotten
+    assert load.load == 1 and not load.pending
+
+
+def test_no_tab_for_a_worker_that_is_not_ready_silent_or_at_its_share():
+    b = Balancer(Limits(max_sessions=4, max_per_address=4), [2, 2])
+    assert b.choose("a", 0.0) == (None, "no worker is ready (starting or restarting)")
+    _ready(b, 0.0, w1=2)
+    assert b.choose("a", 0.0) == (2, None)  # w1 is at its share
+    assert b.choose("a", STALE_S + 1.0) == (None, "server full (4 sessions)")  # w2 silent
+    b.loads[2].reset()  # w2 died: its share is gone until it is back
+    assert b.choose("a", 0.0) == (None, "server full (2 sessions)")
+
+
+def test_the_limits_hold_over_all_workers_pending_redirects_included():
+    b = _ready(Balancer(Limits(max_sessions=4, max_per_address=2), [2, 2]))
+    assert b.choose("a", 0.0)[0] == 1 and b.choose("a", 0.0)[0] == 2
+    assert b.choose("a", 0.0) == (None, "server full (2 sessions per address, a)")
+    assert b.choose("b", 0.0)[0] == 1 and b.choose("b", 0.0)[0] == 2
+    assert b.choose("c", 0.0) == (None, "server full (4 sessions)")
+
+
+# -- names per worker ----------------------------------------------------------------
+
+
+def test_recordings_of_each_worker_have_their_own_names():
+    assert str(record_path("out/run.rrd", 1)) == "out/run.rrd"  # as one process
+    assert str(record_path("out/run.rrd", 2)) == "out/run-w2.rrd"
+    assert str(record_path("out/run.rrd", 2, 1)) == "out/run-w2-restart1.rrd"
+    assert str(record_path("out/run.rrd", 1, 2)) == "out/run-w1-restart2.rrd"
+    assert toggle_label("tab3", 1) == "tab3" and toggle_label("tab3", 2) == "w2-tab3"
+    assert exit_status(-9) == "killed by signal 9 (SIGKILL)" and exit_status(2) == "exit code 2"
+
+
+def test_the_redirect_target_keeps_the_query_and_puts_the_token_first():
+    assert with_token("/?fixedDpr=0.5", None) == "/?fixedDpr=0.5"
+    assert with_token("/?fixedDpr=0.5&token=old", "T") == "/?token=T&fixedDpr=0.5"
+    assert with_token("/", "T") == "/?token=T"
+
+
+# -- the front server, for real over HTTP, with a pool that is only its choice -------------
+
+
+class _Pool:
+    """What the front asks of a `WorkerPool`: a choice and the stats."""
+
+    def __init__(self, choice=(2, 45678, 1), reason=None) -> None:
+        self.choice, self.reason = choice, reason
+        self.asked: list[str | None] = []
+
+    def choose(self, address):
+        self.asked.append(address)
+        return (self.choice, None) if self.reason is None else (None, self.reason)
+
+    def stats(self):
+        return {"sessions": 1, "workers": [{"worker": 1, "tabs": [{"rtf": 1.0}]}]}
+
+
+@pytest.fixture
+def front():
+    servers: list[FrontServer] = []
+
+    def start(pool, token=None, host="127.0.0.1"):
+        server = FrontServer(host, 0, token)
+        server.serve(pool)
+        servers.append(server)
+        return server
+
+    yield start
+    for server in servers:
+        server.stop()
+
+
+def _get(port: int, target: str, **headers: str) -> http.client.HTTPResponse:
+    headers.setdefault("Host", f"127.0.0.1:{port}")
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
+    conn.request("GET", target, headers=headers)
+    response = conn.getresponse()
+    response.body = response.read()
+    conn.close()
+    return response
+
+
+def test_the_front_redirects_to_the_chosen_worker_at_the_host_name_the_browser_used(front):
+    pool = _Pool()
+    server = front(pool)
+    r = _get(server.port, "/?fixedDpr=0.5", Host=f"localhost:{server.port}")
+    assert r.status == 303 and r.getheader("Cache-Control") == "no-store"
+    assert r.getheader("Location") == "http://localhost:45678/?fixedDpr=0.5"
+    assert r.getheader("Set-Cookie").startswith(f"{worker_cookie(45678)}=1;")  # start 1
+    assert pool.asked == ["127.0.0.1"]  # the client's address, for the per-address limit
+    r = _get(server.port, "/some/page")
+    assert r.getheader("Location") == "http://127.0.0.1:45678/some/page"
+
+
+def test_the_front_applies_the_front_door_and_keeps_the_token(front):
+    pool = _Pool()
+    server = front(pool, token="sesame")
+    assert _get(server.port, "/").status == 403  # no token
+    assert _get(server.port, "/?token=wrong").status == 403
+    assert _get(server.port, "/?token=sesame", Host=f"evil.example:{server.port}").status == 403
+    assert _get(server.port, "/?token=sesame", Origin="http://evil.example").status == 403
+    assert pool.asked == []  # refused before any worker is chosen
+    r = _get(server.port, "/?token=sesame&fixedDpr=0.5")
+    assert r.status == 303
+    assert r.getheader("Location") == "http://127.0.0.1:45678/?token=sesame&fixedDpr=0.5"
+    cookies = r.headers.get_all("Set-Cookie")
+    token_cookie = next(c for c in cookies if c.startswith(server.door.cookie_name))
+    r = _get(server.port, "/", Cookie=token_cookie.split(";")[0])  # the token by cookie
+    assert r.status == 303 and r.getheader("Location").endswith("/?token=sesame")
+
+
+def test_a_full_server_is_503_with_the_reason(front):
+    server = front(_Pool(reason="server full (8 sessions)"))
+    r = _get(server.port, "/")
+    assert r.status == 503 and b"Server full (8 sessions). This tab gets no session" in r.body
+
+
+def test_stats_json_for_this_machine_or_with_the_token(front):
+    server = front(_Pool())
+    r = _get(server.port, "/stats.json")
+    assert r.status == 200 and r.getheader("Content-Type") == "application/json"
+    assert json.loads(r.body)["workers"][0]["tabs"] == [{"rtf": 1.0}]
+    guarded = front(_Pool(), token="sesame")
+    assert _get(guarded.port, "/stats.json").status == 403
+    assert _get(guarded.port, "/stats.json?token=sesame").status == 200
+
+
+def test_a_taken_front_port_is_an_error_and_auto_takes_the_next():
+    with socket.socket() as blocker:
+        blocker.bind(("127.0.0.1", 0))
+        blocker.listen()
+        port = blocker.getsockname()[1]
+        with pytest.raises(PortInUse, match=f"port {port} on 127.0.0.1 is in use"):
+            FrontServer("127.0.0.1", port, None)
+        other = FrontServer("127.0.0.1", port, None, next_free_port=True)
+        assert other.port > port
+        other.stop()
+
+
+# -- real workers --------------------------------------------------------------------------
+
+
+def _stats(port: int) -> dict:
+    return json.loads(_get(port, "/stats.json").body)
+
+
+def _tab_on_a_worker(front_port: int):
+    """What a browser does: follow the redirect, open the websocket, send a camera."""
+    r = _get(front_port, "/")
+    assert r.status == 303, r.body
+    worker_port = urllib.parse.urlsplit(r.getheader("Location")).port
+    cookie = r.getheader("Set-Cookie").split(";")[0]
+    ws = connect(worker_port, cookie=cookie)
+    become_a_tab(ws)
+    return worker_port, ws
+
+
+def _sessions(stats: dict) -> dict[int, int]:
+    return {w["port"]: w["sessions"] for w in stats["workers"]}
+
+
+def _reader(proc, lines: list[str]) -> threading.Thread:
+    def read() -> None:
+        for line in proc.stdout:
+            lines.append(line)
+
+    t = threading.Thread(target=read, daemon=True)
+    t.start()
+    return t
+
+
+def test_tabs_land_on_different_workers_and_a_killed_worker_is_reported_and_restarted():
+    with serving("--workers", "2", "--port", "0", "--rerun", "off", timeout=120) as (proc, line):
+        assert line, "the URL"
+        lines: list[str] = []
+        _reader(proc, lines)
+        front_port = int(re.search(r":(\d+)", line.split()[2]).group(1))
+        (p1, ws1), (p2, ws2) = _tab_on_a_worker(front_port), _tab_on_a_worker(front_port)
+        try:
+            assert p1 != p2  # the second went elsewhere before the first had connected
+            until(lambda: _sessions(_stats(front_port)) == {p1: 1, p2: 1} or drain(ws1, 0.05)
+                  or drain(ws2, 0.05), 30, "a session on each worker")  # fmt: skip
+            stats = _stats(front_port)
+            assert stats["sessions"] == 2 and stats["max_sessions"] == 8
+            w1, w2 = sorted(stats["workers"], key=lambda w: w["port"] != p1)
+            tab = w1["tabs"][0]
+            assert set(tab) >= {"client", "sim_time", "lag", "lag_max", "lag_p99", "rtf",
+                                "stalls", "steps", "batches", "paused", "error"}  # fmt: skip
+            # Kill the second tab's worker: reported, restarted on its port; the first runs on.
+            os.kill(w2["pid"], signal.SIGKILL)
+            until(lambda: any("killed by signal 9 (SIGKILL)" in x for x in lines), 20, "the log")
+            said = next(x for x in lines if "killed by signal 9" in x)
+            assert f"worker {w2['worker']} (pid {w2['pid']}, port {p2}) stopped" in said
+
+            def back():
+                w = next(w for w in _stats(front_port)["workers"] if w["worker"] == w2["worker"])
+                return w if w["state"] == "ready" else None
+
+            t0 = next(w for w in _stats(front_port)["workers"] if w["port"] == p1)["tabs"][0]
+            restarted = until(back, 120, "the worker restarted")
+            assert restarted["port"] == p2 and restarted["restarts"] == 1
+            assert restarted["last_exit"]["code"] == -9 and restarted["pid"] != w2["pid"]
+            drain(ws1, 0.2)
+            t1 = next(w for w in _stats(front_port)["workers"] if w["port"] == p1)["tabs"][0]
+            assert t1["client"] == t0["client"] and t1["sim_time"] > t0["sim_time"]
+        finally:
+            ws1.close()
+            ws2.close()
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=60) == 0
