@@ -4,13 +4,10 @@ websocket clients, no browser): different workers, /stats.json, a worker killed.
 
 from __future__ import annotations
 
-import http.client
 import json
 import os
-import re
 import signal
 import socket
-import threading
 import urllib.parse
 
 import pytest
@@ -24,6 +21,7 @@ from app.web.workers import exit_status
 from tests.support.raw_client import become_a_tab, connect, drain
 from tests.support.serving import serving
 from tests.support.waiting import until
+from tests.support.workers import collect_output, front_port, get, stats, worker
 
 
 def _ready(balancer: Balancer, now: float = 0.0, **sessions: int) -> Balancer:
@@ -138,62 +136,52 @@ def front():
         server.stop()
 
 
-def _get(port: int, target: str, **headers: str) -> http.client.HTTPResponse:
-    headers.setdefault("Host", f"127.0.0.1:{port}")
-    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
-    conn.request("GET", target, headers=headers)
-    response = conn.getresponse()
-    response.body = response.read()
-    conn.close()
-    return response
-
-
 def test_the_front_redirects_to_the_chosen_worker_at_the_host_name_the_browser_used(front):
     pool = _Pool()
     server = front(pool)
-    r = _get(server.port, "/?fixedDpr=0.5", Host=f"localhost:{server.port}")
+    r = get(server.port, "/?fixedDpr=0.5", Host=f"localhost:{server.port}")
     assert r.status == 303 and r.getheader("Cache-Control") == "no-store"
     assert r.getheader("Location") == "http://localhost:45678/?fixedDpr=0.5"
     assert r.getheader("Set-Cookie").startswith(f"{worker_cookie(45678)}=1;")  # start 1
     assert pool.asked == ["127.0.0.1"]  # the client's address, for the per-address limit
-    r = _get(server.port, "/some/page")
+    r = get(server.port, "/some/page")
     assert r.getheader("Location") == "http://127.0.0.1:45678/some/page"
 
 
 def test_the_front_applies_the_front_door_and_keeps_the_token(front):
     pool = _Pool()
     server = front(pool, token="sesame")
-    assert _get(server.port, "/").status == 403  # no token
-    assert _get(server.port, "/?token=wrong").status == 403
-    assert _get(server.port, "/?token=sesame", Host=f"evil.example:{server.port}").status == 403
-    assert _get(server.port, "/?token=sesame", Origin="http://evil.example").status == 403
+    assert get(server.port, "/").status == 403  # no token
+    assert get(server.port, "/?token=wrong").status == 403
+    assert get(server.port, "/?token=sesame", Host=f"evil.example:{server.port}").status == 403
+    assert get(server.port, "/?token=sesame", Origin="http://evil.example").status == 403
     assert pool.asked == []  # refused before any worker is chosen
-    r = _get(server.port, "/?token=sesame&fixedDpr=0.5")
+    r = get(server.port, "/?token=sesame&fixedDpr=0.5")
     assert r.status == 303
     assert r.getheader("Location") == "http://127.0.0.1:45678/?token=sesame&fixedDpr=0.5"
     cookies = r.headers.get_all("Set-Cookie")
     token_cookie = next(c for c in cookies if c.startswith(server.door.cookie_name))
-    r = _get(server.port, "/", Cookie=token_cookie.split(";")[0])  # the token by cookie
+    r = get(server.port, "/", Cookie=token_cookie.split(";")[0])  # the token by cookie
     assert r.status == 303 and r.getheader("Location").endswith("/?token=sesame")
 
 
 def test_a_full_server_is_503_with_the_reason(front):
     server = front(_Pool(reason="server full (8 sessions)"))
-    r = _get(server.port, "/")
+    r = get(server.port, "/")
     assert r.status == 503 and b"Server full (8 sessions). This tab gets no session" in r.body
 
 
 def test_stats_json_for_this_machine_or_with_the_token(front):
     server = front(_Pool())
-    r = _get(server.port, "/stats.json")
+    r = get(server.port, "/stats.json")
     assert r.status == 200 and r.getheader("Content-Type") == "application/json"
     assert json.loads(r.body)["workers"][0]["tabs"] == [{"rtf": 1.0}]
     guarded = front(_Pool(), token="sesame")
-    assert _get(guarded.port, "/stats.json").status == 403
-    assert _get(guarded.port, "/stats.json?token=sesame").status == 200
+    assert get(guarded.port, "/stats.json").status == 403
+    assert get(guarded.port, "/stats.json?token=sesame").status == 200
 
 
-def test_a_taken_front_port_is_an_error_and_auto_takes_the_next():
+def test_a_taken_port_is_an_error_and_auto_takes_the_next():
     with socket.socket() as blocker:
         blocker.bind(("127.0.0.1", 0))
         blocker.listen()
@@ -208,13 +196,9 @@ def test_a_taken_front_port_is_an_error_and_auto_takes_the_next():
 # -- real workers --------------------------------------------------------------------------
 
 
-def _stats(port: int) -> dict:
-    return json.loads(_get(port, "/stats.json").body)
-
-
-def _tab_on_a_worker(front_port: int):
+def _tab_on_a_worker(port: int):
     """What a browser does: follow the redirect, open the websocket, send a camera."""
-    r = _get(front_port, "/")
+    r = get(port, "/")
     assert r.status == 303, r.body
     worker_port = urllib.parse.urlsplit(r.getheader("Location")).port
     cookie = r.getheader("Set-Cookie").split(";")[0]
@@ -227,50 +211,37 @@ def _sessions(stats: dict) -> dict[int, int]:
     return {w["port"]: w["sessions"] for w in stats["workers"]}
 
 
-def _reader(proc, lines: list[str]) -> threading.Thread:
-    def read() -> None:
-        for line in proc.stdout:
-            lines.append(line)
-
-    t = threading.Thread(target=read, daemon=True)
-    t.start()
-    return t
-
-
 def test_tabs_land_on_different_workers_and_a_killed_worker_is_reported_and_restarted():
     with serving("--workers", "2", "--port", "0", "--rerun", "off", timeout=120) as (proc, line):
         assert line, "the URL"
-        lines: list[str] = []
-        _reader(proc, lines)
-        front_port = int(re.search(r":(\d+)", line.split()[2]).group(1))
-        (p1, ws1), (p2, ws2) = _tab_on_a_worker(front_port), _tab_on_a_worker(front_port)
+        lines = collect_output(proc)
+        port = front_port(line)
+        (p1, ws1), (p2, ws2) = _tab_on_a_worker(port), _tab_on_a_worker(port)
         try:
             assert p1 != p2  # the second went elsewhere before the first had connected
-            until(lambda: _sessions(_stats(front_port)) == {p1: 1, p2: 1} or drain(ws1, 0.05)
+            until(lambda: _sessions(stats(port)) == {p1: 1, p2: 1} or drain(ws1, 0.05)
                   or drain(ws2, 0.05), 30, "a session on each worker")  # fmt: skip
-            stats = _stats(front_port)
-            assert stats["sessions"] == 2 and stats["max_sessions"] == 8
-            w1, w2 = sorted(stats["workers"], key=lambda w: w["port"] != p1)
-            tab = w1["tabs"][0]
-            assert set(tab) >= {"client", "sim_time", "lag", "lag_max", "lag_p99", "rtf",
-                                "stalls", "steps", "batches", "paused", "error"}  # fmt: skip
+            now = stats(port)
+            assert now["sessions"] == 2 and now["max_sessions"] == 8
+            first, second = worker(port, on_port=p1), worker(port, on_port=p2)
+            assert set(first["tabs"][0]) >= {"client", "sim_time", "lag", "lag_max", "lag_p99",
+                                             "rtf", "stalls", "steps", "batches", "paused",
+                                             "error"}  # fmt: skip
             # Kill the second tab's worker: reported, restarted on its port; the first runs on.
-            os.kill(w2["pid"], signal.SIGKILL)
+            os.kill(second["pid"], signal.SIGKILL)
             until(lambda: any("killed by signal 9 (SIGKILL)" in x for x in lines), 20, "the log")
             said = next(x for x in lines if "killed by signal 9" in x)
-            assert f"worker {w2['worker']} (pid {w2['pid']}, port {p2}) stopped" in said
-
-            def back():
-                w = next(w for w in _stats(front_port)["workers"] if w["worker"] == w2["worker"])
-                return w if w["state"] == "ready" else None
-
-            t0 = next(w for w in _stats(front_port)["workers"] if w["port"] == p1)["tabs"][0]
-            restarted = until(back, 120, "the worker restarted")
-            assert restarted["port"] == p2 and restarted["restarts"] == 1
-            assert restarted["last_exit"]["code"] == -9 and restarted["pid"] != w2["pid"]
-            drain(ws1, 0.2)
-            t1 = next(w for w in _stats(front_port)["workers"] if w["port"] == p1)["tabs"][0]
-            assert t1["client"] == t0["client"] and t1["sim_time"] > t0["sim_time"]
+            k = second["worker"]
+            assert f"worker {k} (pid {second['pid']}, port {p2}) stopped" in said
+            t0 = worker(port, on_port=p1)["tabs"][0]
+            back = until(lambda: worker(port, k)["state"] == "ready" and worker(port, k), 120,
+                         "the worker restarted")  # fmt: skip
+            assert back["port"] == p2 and back["restarts"] == 1 and back["pid"] != second["pid"]
+            assert back["last_exit"]["code"] == -9
+            t1 = until(lambda: drain(ws1, 0.1) or worker(port, on_port=p1)["tabs"][0]["sim_time"]
+                       > t0["sim_time"] + 1.0 and worker(port, on_port=p1)["tabs"][0], 20,
+                       "the first tab's session stepping on")  # fmt: skip
+            assert t1["client"] == t0["client"] and t1["error"] is None
         finally:
             ws1.close()
             ws2.close()

@@ -1,0 +1,52 @@
+"""`serve --workers N` as a real process: its front's port, its /stats.json, its output."""
+
+from __future__ import annotations
+
+import http.client
+import json
+import subprocess
+import threading
+import urllib.parse
+
+
+def front_port(line: str) -> int:
+    """The port of the URL in serve's "haptic-guide: open URL ..." line."""
+    return int(urllib.parse.urlsplit(line.split()[2]).port)
+
+
+def get(port: int, target: str, **headers: str) -> http.client.HTTPResponse:
+    """One GET to 127.0.0.1:port (redirects not followed); the body is in `.body`."""
+    headers.setdefault("Host", f"127.0.0.1:{port}")
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
+    try:
+        conn.request("GET", target, headers=headers)
+        response = conn.getresponse()
+        response.body = response.read()
+    finally:
+        conn.close()
+    return response
+
+
+def stats(port: int) -> dict:
+    """The front's /stats.json."""
+    return json.loads(get(port, "/stats.json").body)
+
+
+def worker(port: int, number: int | None = None, *, on_port: int | None = None) -> dict:
+    """One worker's entry of /stats.json, by its number or by the port it serves on."""
+    for w in stats(port)["workers"]:
+        if w["worker"] == number or (on_port is not None and w["port"] == on_port):
+            return w
+    raise AssertionError(f"no worker {number or on_port} in /stats.json")
+
+
+def collect_output(proc: subprocess.Popen) -> list[str]:
+    """Read the process's output from now on, in a thread; returns the growing list of lines."""
+    lines: list[str] = []
+
+    def read() -> None:
+        for line in proc.stdout:
+            lines.append(line)
+
+    threading.Thread(target=read, daemon=True).start()
+    return lines
