@@ -60,7 +60,7 @@ class _Proc:
     spec: WorkerSpec
     process: multiprocessing.process.BaseProcess
     conn: object  # the parent's end of its pipe (None once closed)
-    state: str = "starting"  # starting, ready, restarting, failed, stopped
+    state: str = "starting"  # starting (also after a restart), ready, failed, stopped
     report: dict | None = None
     failure: dict | None = None
     restarts: int = 0
