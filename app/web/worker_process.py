@@ -211,6 +211,8 @@ def _start(spec: WorkerSpec) -> DemoServer:
 def worker_main(spec: WorkerSpec, conn) -> None:
     """The worker process: serve until SIGTERM or the parent goes; exit 2 if it cannot start."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C: the parent stops the workers
+    if hasattr(os, "setpgrp"):
+        os.setpgrp()  # its own group: the parent can stop what it leaves (rerun viewers) if killed
     done = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: done.set())
     logging.basicConfig(

@@ -14,9 +14,11 @@ sends every worker SIGTERM (each closes its recordings) and waits for them.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import multiprocessing
 import multiprocessing.connection
+import os
 import signal
 import threading
 import time
@@ -51,6 +53,14 @@ def exit_status(code: int | None) -> str:
             name = "?"
         return f"killed by signal {-code} ({name})"
     return f"exit code {code}"
+
+
+def _stop_group(pid: int | None) -> None:
+    """SIGTERM to the process group of an exited worker (each worker leads its own)."""
+    if pid is None or not hasattr(os, "killpg"):
+        return
+    with contextlib.suppress(ProcessLookupError, PermissionError):  # nothing left
+        os.killpg(pid, signal.SIGTERM)
 
 
 @dataclass
@@ -134,6 +144,7 @@ class WorkerPool:
                           p.spec.number, p.process.pid, timeout)  # fmt: skip
                 p.process.kill()
                 p.process.join(5.0)
+            _stop_group(p.process.pid)
             p.state = "stopped"
         if self._monitor.is_alive():
             self._monitor.join(5.0)
@@ -194,6 +205,7 @@ class WorkerPool:
         self._read(p)  # its last words, if any
         p.process.join(1.0)
         code = p.process.exitcode
+        _stop_group(p.process.pid)  # what a killed worker left running (its rerun viewer)
         with self._lock:
             if self._stopping or p.state in ("failed", "stopped"):
                 return
