@@ -85,9 +85,9 @@ def _add_network_args(p: argparse.ArgumentParser) -> None:
     )
     cores = _cores()
     p.add_argument("--workers", type=_workers, default=None, metavar="N",
-                   help=f"server processes, each with its share of the tabs behind the one URL "
-                   f"(default: one per core, {cores} here, at most --max-sessions; at most "
-                   f"{cores}); 1: one process on --port")  # fmt: skip
+                   help=f"server processes behind the one URL, each with its share of the tabs "
+                   f"(default: one per core, {cores} here, but not more than --max-sessions; "
+                   f"at most {cores}); 1: one process on --port, no front")  # fmt: skip
 
 
 def _add_limit_args(p: argparse.ArgumentParser) -> None:
