@@ -247,3 +247,45 @@ def test_tabs_land_on_different_workers_and_a_killed_worker_is_reported_and_rest
             ws2.close()
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=60) == 0
+
+
+def _block(port: int) -> socket.socket:
+    """Take a port (as another program might) before a restarted worker binds it."""
+    blocker = socket.socket()
+    blocker.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    until(lambda: _try_bind(blocker, port), 10, f"port {port} free", 0.01)
+    blocker.listen()
+    return blocker
+
+
+def _try_bind(sock: socket.socket, port: int) -> bool:
+    try:
+        sock.bind(("127.0.0.1", port))
+    except OSError:
+        return False
+    return True
+
+
+def test_a_worker_that_cannot_come_back_stays_down_and_without_workers_serve_exits_1():
+    with serving("--workers", "2", "--port", "0", "--rerun", "off", timeout=120) as (proc, line):
+        assert line, "the URL"
+        lines = collect_output(proc)
+        port = front_port(line)
+        first, second = worker(port, 1), worker(port, 2)
+        blockers = []
+        try:
+            os.kill(second["pid"], signal.SIGKILL)
+            blockers.append(_block(second["port"]))  # every restart finds its port taken
+            until(lambda: worker(port, 2)["state"] == "failed", 120, "worker 2 given up")
+            assert any("not restarted (already 3 times)" in x for x in lines), lines
+            assert sum(f"port {second['port']} on 127.0.0.1 is in use" in x for x in lines) == 3
+            assert worker(port, 1)["state"] == "ready"  # the other serves on
+            r = get(port, "/")
+            assert r.status == 303 and f":{first['port']}/" in r.getheader("Location")
+            os.kill(first["pid"], signal.SIGKILL)
+            blockers.append(_block(first["port"]))
+            assert proc.wait(timeout=120) == 1  # no worker left
+        finally:
+            for b in blockers:
+                b.close()
+        until(lambda: any("no worker left" in x for x in lines), 10, "serve saying why")
