@@ -37,6 +37,7 @@ import secrets
 import threading
 import time
 import urllib.parse
+from collections.abc import Callable
 from dataclasses import dataclass
 
 log = logging.getLogger(__name__)
@@ -110,6 +111,9 @@ class FrontDoor:
         self.token = token or None
         self.port: int | None = None  # the port actually bound (set by start_viser)
         self.refused = 0  # requests refused so far
+        # path -> process_request of its own, answered instead of viser's once let in
+        # (`serve`'s /stats.json)
+        self.routes: dict[str, Callable] = {}
         self._last_log = 0.0
         self._quiet = 0
 
@@ -143,7 +147,8 @@ class FrontDoor:
         return Verdict(False, "the join token is missing or wrong")
 
     def wrap(self, inner):
-        """A websockets `process_request` that checks first, then calls `inner` (viser's)."""
+        """A websockets `process_request` that checks first, then calls the route of the
+        path (`routes`), if any, or `inner` (viser's)."""
 
         def process_request(connection, request):
             verdict = self.check(request.path, request.headers)
@@ -154,7 +159,10 @@ class FrontDoor:
                     f"haptic-guide: refused ({verdict.reason}). Open the address that "
                     "`haptic-guide serve` printed.\n",
                 )
-            response = inner(connection, request) if inner is not None else None
+            route = self.routes.get(urllib.parse.urlsplit(request.path).path)
+            if route is None:
+                route = inner
+            response = route(connection, request) if route is not None else None
             if response is not None and verdict.set_cookie:
                 response.headers["Set-Cookie"] = (
                     f"{self.cookie_name}={self.token}; Path=/; HttpOnly; SameSite=Strict"
