@@ -242,6 +242,7 @@ def run(args: argparse.Namespace) -> int:
     except (ValueError, OSError) as exc:
         return _error(exc)
     close_telemetry = attach_telemetry(server, args)
+    _serve_stats(server, limits)
     with _sigterm() as done:
         _say_open(server.url, server.local_url)
         try:
@@ -252,6 +253,17 @@ def run(args: argparse.Namespace) -> int:
                 close_telemetry()
             print("haptic-guide: stopped", flush=True)
     return 0
+
+
+def _serve_stats(server: DemoServer, limits: Limits) -> None:
+    """/stats.json on the one server (as the front of --workers N serves it)."""
+    from app.web.front_page import STATS_PATH, stats_route
+    from app.web.load_report import LoadReporter, one_server_stats
+
+    reporter = LoadReporter(server)
+    server.door.routes[STATS_PATH] = stats_route(
+        server.door, lambda last: one_server_stats(reporter, limits.max_sessions, last)
+    )
 
 
 def _limits(args: argparse.Namespace) -> Limits:

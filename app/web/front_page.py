@@ -6,8 +6,10 @@ name the browser used (a classroom's host name or IP works) and with the join
 token in the query when one is needed, plus a cookie `worker_cookie(port)` that
 says which start of that worker it was sent to (a restarted worker tells
 reconnecting tabs that their session is new). A full server, or no worker
-ready, gets `503` with one line saying so. `/stats.json` is every worker's
-last report (`WorkerPool.stats`), for loopback clients or with the token.
+ready, gets `503` with one line saying so. `/stats.json[?last=S]` is every
+worker's load as of now (`WorkerPool.stats`; lag p99 over the last S s), for
+loopback clients or with the token (`stats_route`, also used by `serve
+--workers 1` on its one server).
 
 The front door is the workers' own (`app.web.front_door.FrontDoor`: Host,
 Origin, token, the token cookie), run on websockets' threaded server, which
@@ -24,9 +26,11 @@ import logging
 import socket
 import threading
 import urllib.parse
+from collections.abc import Callable
 
 from app.telemetry.viewer import url_host
 from app.web.front_door import FrontDoor, PortInUse, is_loopback
+from app.web.load_report import LAG_HISTORY_S
 from app.web.worker_process import worker_cookie
 
 log = logging.getLogger(__name__)
@@ -105,6 +109,7 @@ class FrontServer:
         import websockets.sync.server as ws_server
 
         self.pool = pool
+        self.door.routes[STATS_PATH] = stats_route(self.door, pool.stats)
         self._sock.listen(BACKLOG)
         self._server = ws_server.serve(
             _no_websocket,
@@ -127,8 +132,6 @@ class FrontServer:
     def _answer(self, connection, request):
         """websockets' process_request, after the front door let the request in."""
         target = request.path
-        if urllib.parse.urlsplit(target).path == STATS_PATH:
-            return self._stats(connection)
         peer = getattr(connection, "remote_address", None)
         choice, reason = self.pool.choose(str(peer[0]) if peer else None)
         if choice is None:
@@ -149,16 +152,32 @@ class FrontServer:
         log.debug("a tab from %s to worker %s (port %s)", peer, number, port)
         return response
 
-    def _stats(self, connection):
+
+def stats_route(door: FrontDoor, get_stats: Callable[[float | None], dict]):
+    """A `FrontDoor.routes` entry for /stats.json[?last=S]: `get_stats(last)` as JSON,
+    for loopback clients or with the token (the door has checked it, if one is set)."""
+
+    def route(connection, request):
         peer = getattr(connection, "remote_address", None)
-        if self.door.token is None and not (peer and is_loopback(str(peer[0]))):
+        if door.token is None and not (peer and is_loopback(str(peer[0]))):
             text = "haptic-guide: /stats.json is for this machine or with the token\n"
             return _plain(connection, http.HTTPStatus.FORBIDDEN, text)
-        text = json.dumps(self.pool.stats(), allow_nan=False)
-        response = _plain(connection, http.HTTPStatus.OK, text)
+        query = urllib.parse.parse_qs(urllib.parse.urlsplit(request.path).query)
+        last = None
+        if "last" in query:
+            try:
+                last = float(query["last"][-1])
+            except ValueError:
+                last = -1.0
+            if not 0 < last <= LAG_HISTORY_S:
+                text = f"haptic-guide: last must be > 0 and <= {LAG_HISTORY_S:g} s\n"
+                return _plain(connection, http.HTTPStatus.BAD_REQUEST, text)
+        response = _plain(connection, http.HTTPStatus.OK, json.dumps(get_stats(last)))
         del response.headers["Content-Type"]
         response.headers["Content-Type"] = "application/json"
         return response
+
+    return route
 
 
 def _plain(connection, status: http.HTTPStatus, text: str):

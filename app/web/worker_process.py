@@ -6,10 +6,11 @@ session limit), gives its tabs their own file names (`record_path`,
 `toggle_label`), and sends the parent a message over `conn` (a
 multiprocessing Connection):
 
-    {"type": "ready" | "report", "worker": k, "generation": g, "port": ..., "pid": ...,
-     "sessions": n, "connects": c, "addresses": [...], "tabs": [per-session stats]}
+    {"type": "ready" | "report" | "stats", "worker": k, "generation": g,
+     **app.web.load_report.LoadReporter.report()}
 
-once it serves ("ready") and then every `REPORT_PERIOD` ("report"); or
+once it serves ("ready"), then every `REPORT_PERIOD` ("report") and in answer
+to the parent's {"type": "stats", "id": i, "last": S} (with that "id"); or
 {"type": "failed", "error": one line, "port_in_use": bool} if it cannot start
 (exit status 2). It stops cleanly (every recording closed) on SIGTERM or when the
 parent goes away (its end of `conn` closes); Ctrl-C is the parent's to handle.
@@ -23,7 +24,6 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import math
 import os
 import signal
 import sys
@@ -90,23 +90,14 @@ def worker_cookie(port: int) -> str:
     return f"haptic_guide_worker_{port}"
 
 
-def _finite(x: object) -> object:
-    return x if not isinstance(x, float) or math.isfinite(x) else None
-
-
-def tab_stats(client_id: int, session: object) -> dict[str, object]:
-    """One session's timing (`SessionStats` fields, lag_p99) for the parent's /stats.json."""
-    st = dataclasses.asdict(session.stats)
-    st["lag_p99"] = float(session.lag_percentile(99))
-    return {"client": client_id, **{k: _finite(v) for k, v in st.items()}}
-
-
 class _Worker:
     """The running worker: its server, its hooks, its reports."""
 
     def __init__(self, spec: WorkerSpec, server: DemoServer, conn) -> None:
+        from app.web.load_report import LoadReporter
+
         self.spec, self.server, self.conn = spec, server, conn
-        self.connects = 0  # clients seen connecting (the front settles pending redirects)
+        self._send_lock = threading.Lock()  # reports (main thread) and answers (reader)
         self.close_telemetry = None
         if spec.record is not None or spec.rerun != "off":
             from app.telemetry.feed import attach_to_server
@@ -115,6 +106,7 @@ class _Worker:
             self.close_telemetry = attach_to_server(
                 server, SimpleNamespace(record=record, rerun=spec.rerun)
             )
+        self.load = LoadReporter(server)
         server.session_hooks.append(self._name_toggle)
         server.viser.on_client_connect(self._on_connect)
 
@@ -124,11 +116,10 @@ class _Worker:
             recorder.label = toggle_label(recorder.label, self.spec.number)
 
     async def _on_connect(self, client) -> None:
-        """viser's connect callback (on its loop): count it; note a tab from an earlier
-        generation of this worker."""
+        """viser's connect callback (on its loop): note a tab sent to an earlier start
+        of this worker."""
         from app.web.front_door import CONNECTION
 
-        self.connects += 1
         if not self.spec.generation:
             return
         request = getattr(CONNECTION.get(), "request", None)
@@ -148,26 +139,17 @@ class _Worker:
                 return
             time.sleep(0.1)
 
-    def report(self, kind: str = "report") -> dict[str, object]:
-        server = self.server
-        tabs = list(server.tabs.items())
-        stats = []
-        for cid, tab in tabs:
-            try:
-                stats.append(tab_stats(cid, tab.session))
-            except Exception:  # a tab closing meanwhile
-                log.debug("no stats for tab %s", cid, exc_info=True)
-        return {
+    def send(self, kind: str = "report", last: float | None = None, **extra: object) -> None:
+        """Send the parent this worker's load (`LoadReporter.report`) as a `kind` message."""
+        message = {
             "type": kind,
             "worker": self.spec.number,
             "generation": self.spec.generation,
-            "port": server.port,
-            "pid": os.getpid(),
-            "sessions": len(tabs),
-            "connects": self.connects,
-            "addresses": list(server.addresses.values()),
-            "tabs": stats,
+            **self.load.report(last),
+            **extra,
         }
+        with self._send_lock:
+            self.conn.send(message)
 
     def stop(self) -> None:
         self.server.stop()
@@ -184,12 +166,16 @@ def _cookies(header: str | None) -> dict[str, str]:
     return out
 
 
-def _watch_parent(conn, done: threading.Event) -> None:
-    """Stop when the parent's end of the pipe closes (the parent exited or was killed)."""
+def _serve_parent(worker: _Worker, done: threading.Event) -> None:
+    """Answer the parent's requests ({"type": "stats", "id", "last"}: the load now);
+    stop when its end of the pipe closes (the parent exited or was killed)."""
+    conn = worker.conn
     try:
         while not done.is_set():
             if conn.poll(0.5):
-                conn.recv()  # nothing is sent this way; EOF is the message
+                msg = conn.recv()
+                if msg.get("type") == "stats":
+                    worker.send("stats", msg.get("last"), id=msg.get("id"))
     except (EOFError, OSError):
         pass
     done.set()
@@ -228,11 +214,11 @@ def worker_main(spec: WorkerSpec, conn) -> None:
         conn.close()
         sys.exit(2)
     worker = _Worker(spec, server, conn)
-    threading.Thread(target=_watch_parent, args=(conn, done), daemon=True).start()
+    threading.Thread(target=_serve_parent, args=(worker, done), daemon=True).start()
     try:
-        conn.send(worker.report("ready"))
+        worker.send("ready")
         while not done.wait(REPORT_PERIOD):
-            conn.send(worker.report())
+            worker.send()
     except (BrokenPipeError, OSError):
         pass  # the parent went away: stop
     finally:

@@ -15,6 +15,7 @@ sends every worker SIGTERM (each closes its recordings) and waits for them.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import logging
 import multiprocessing
 import multiprocessing.connection
@@ -22,7 +23,7 @@ import os
 import signal
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from app.web.balance import Balancer
 from app.web.worker_process import WorkerSpec, worker_main
@@ -32,6 +33,7 @@ log = logging.getLogger(__name__)
 MAX_RESTARTS = 3  # restarts of one worker before it stays down
 START_TIMEOUT = 120.0  # s for every worker to report ready at start-up
 STOP_TIMEOUT = 30.0  # s for the workers to close their recordings and exit
+STATS_TIMEOUT = 2.0  # s for the workers to answer a /stats.json request
 
 
 class WorkerFailed(RuntimeError):
@@ -70,11 +72,13 @@ class _Proc:
     spec: WorkerSpec
     process: multiprocessing.process.BaseProcess
     conn: object  # the parent's end of its pipe (None once closed)
-    state: str = "starting"  # starting (also after a restart), ready, failed, stopped
+    state: str = "starting"  # starting (also after a restart), ready, exited, failed, stopped
     report: dict | None = None
     failure: dict | None = None
     restarts: int = 0
     last_exit: dict | None = None  # {"pid", "code", "status", "at"} of its last unexpected exit
+    send_lock: threading.Lock = field(default_factory=threading.Lock)  # front threads send too
+    answers: dict = field(default_factory=dict)  # request id -> its answer (a report)
 
 
 class WorkerPool:
@@ -89,6 +93,8 @@ class WorkerPool:
         self._stopping = False
         self.exhausted = threading.Event()  # no worker left to serve
         self._monitor = threading.Thread(target=self._watch, name="workers", daemon=True)
+        self._ids = itertools.count(1)  # of /stats.json requests to the workers
+        self._wanted: set[int] = set()  # the requests still waiting for answers
 
     # -- start and stop ------------------------------------------------------------
 
@@ -187,15 +193,17 @@ class WorkerPool:
     def _message(self, p: _Proc, msg: dict) -> None:
         kind = msg.get("type")
         with self._lock:
-            if kind in ("ready", "report"):
+            if kind in ("ready", "report", "stats"):
                 p.report = {**msg, "received": time.monotonic()}
+                if kind == "stats" and msg.get("id") in self._wanted:
+                    p.answers[msg.get("id")] = p.report
                 if p.state == "starting":
                     p.state = "ready"
                     if p.spec.generation:
                         log.info("worker %s (pid %s) serves again on port %s",
                                  p.spec.number, msg.get("pid"), msg.get("port"))  # fmt: skip
                 self.balancer.loads[p.spec.number].report(
-                    int(msg["sessions"]), msg["addresses"], int(msg["connects"]), time.monotonic()
+                    int(msg["n_sessions"]), msg["addresses"], int(msg["connects"]), time.monotonic()
                 )
             elif kind == "failed":
                 p.failure = msg
@@ -224,6 +232,7 @@ class WorkerPool:
         port = (p.report or {}).get("port") or p.spec.port
         why = (p.failure or {}).get("error")
         p.last_exit = {"pid": pid, "code": code, "status": exit_status(code), "at": time.time()}
+        p.state = "exited"  # this process; the worker lives on in a fresh one, or not
         if p.conn is not None:
             p.conn.close()
             p.conn = None
@@ -231,7 +240,7 @@ class WorkerPool:
         if why:
             said += f" ({why})"
         if p.restarts >= MAX_RESTARTS:
-            p.state = "failed"
+            p.state = "failed"  # stays in the table: the worker is down for good
             log.error("%s; not restarted (already %s times); the other workers serve on",
                       said, p.restarts)  # fmt: skip
             if all(q.state == "failed" for q in self._procs.values()):
@@ -261,31 +270,55 @@ class WorkerPool:
         with self._lock:
             return [int((p.report or {}).get("port") or 0) for p in self._procs.values()]
 
-    def stats(self) -> dict[str, object]:
-        """Every worker's last report and state (the front's /stats.json)."""
-        now = time.monotonic()
+    def stats(self, last: float | None = None, timeout: float = STATS_TIMEOUT) -> dict:
+        """Every worker's load as of now (the front's /stats.json): each serving worker is
+        asked (lags over the last `last` s); one that does not answer within `timeout`
+        shows its last report ("fresh": false)."""
+        rid = next(self._ids)
         with self._lock:
-            workers = []
-            for number, p in sorted(self._procs.items()):
-                r = p.report or {}
-                load = self.balancer.loads[number]
-                workers.append({
-                    "worker": number,
-                    "state": p.state,
-                    "pid": p.process.pid,
-                    "port": r.get("port"),
-                    "generation": p.spec.generation,
-                    "restarts": p.restarts,
-                    "last_exit": p.last_exit,
-                    "report_age_s": None if "received" not in r else now - r["received"],
-                    "share": load.share,
-                    "sessions": r.get("sessions", 0) if p.state == "ready" else 0,
-                    "pending": len(load.pending),
-                    "tabs": r.get("tabs", []) if p.state == "ready" else [],
-                })  # fmt: skip
+            self._wanted.add(rid)
+            asked = [p for p in self._procs.values() if p.state == "ready" and p.conn is not None]
+        for p in asked:
+            try:
+                with p.send_lock:
+                    p.conn.send({"type": "stats", "id": rid, "last": last})
+            except (OSError, AttributeError):  # gone meanwhile (conn closed: None)
+                continue
+        deadline = time.monotonic() + timeout
+        with self._lock:
+            while any(rid not in p.answers for p in asked if p.state == "ready"):
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    break
+                self._lock.wait(left)
+            self._wanted.discard(rid)
+            now = time.monotonic()
+            workers = [self._entry(p, p.answers.pop(rid, None), now)
+                       for _, p in sorted(self._procs.items())]  # fmt: skip
         return {
             "time": time.time(),
+            "last_s": last,
             "max_sessions": self.balancer.limits.max_sessions,
-            "sessions": sum(w["sessions"] for w in workers),
+            "n_sessions": sum(w["n_sessions"] for w in workers),
             "workers": workers,
+        }
+
+    def _entry(self, p: _Proc, answer: dict | None, now: float) -> dict[str, object]:
+        """(Under the lock.) One worker's entry of /stats.json."""
+        r = answer or p.report or {}
+        serving = p.state == "ready"
+        return {
+            "worker": p.spec.number,
+            "state": p.state,
+            "pid": p.process.pid,
+            "port": r.get("port"),
+            "generation": p.spec.generation,
+            "restarts": p.restarts,
+            "last_exit": p.last_exit,
+            "fresh": answer is not None,
+            "report_age_s": None if "received" not in r else now - r["received"],
+            "share": self.balancer.loads[p.spec.number].share,
+            "pending": len(self.balancer.loads[p.spec.number].pending),
+            "n_sessions": r.get("n_sessions", 0) if serving else 0,
+            "sessions": r.get("sessions", []) if serving else [],
         }
