@@ -42,7 +42,7 @@ def _stepping(port: int, on_port: int, more_than: float = 0.5) -> dict:
     """The worker's one tab, once its session has stepped `more_than` s of sim time."""
 
     def tab():
-        tabs = worker(port, on_port=on_port)["tabs"]
+        tabs = worker(port, on_port=on_port)["sessions"]
         return tabs and tabs[0]["sim_time"] > more_than and tabs[0]
 
     return wait_for(tab, 30, f"a session stepping on port {on_port}", every=0.25)

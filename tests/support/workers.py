@@ -8,6 +8,13 @@ import subprocess
 import threading
 import urllib.parse
 
+# The keys of /stats.json (README, "Several processes"), the same for --workers 1 and N.
+TOP_KEYS = {"time", "last_s", "max_sessions", "n_sessions", "workers"}
+WORKER_KEYS = {"worker", "state", "pid", "port", "generation", "restarts", "last_exit", "fresh",
+               "report_age_s", "share", "pending", "n_sessions", "sessions"}  # fmt: skip
+SESSION_KEYS = {"tab", "sim_time", "lag", "lag_max", "lag_p99", "rtf", "stalls", "steps",
+                "batches", "paused", "error"}  # fmt: skip
+
 
 def front_port(line: str) -> int:
     """The port of the URL in serve's "haptic-guide: open URL ..." line."""
@@ -27,9 +34,9 @@ def get(port: int, target: str, **headers: str) -> http.client.HTTPResponse:
     return response
 
 
-def stats(port: int) -> dict:
-    """The front's /stats.json."""
-    return json.loads(get(port, "/stats.json").body)
+def stats(port: int, last: float | None = None) -> dict:
+    """The front's /stats.json (lags over the last `last` s, if given)."""
+    return json.loads(get(port, "/stats.json" + (f"?last={last:g}" if last else "")).body)
 
 
 def worker(port: int, number: int | None = None, *, on_port: int | None = None) -> dict:

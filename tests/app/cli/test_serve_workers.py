@@ -15,7 +15,10 @@ import pytest
 
 from app.cli.serve import _worker_count, add_parser
 from app.web.capacity import Limits
+from tests.support.raw_client import become_a_tab, connect, drain
 from tests.support.serving import serving
+from tests.support.waiting import until
+from tests.support.workers import SESSION_KEYS, TOP_KEYS, WORKER_KEYS, front_port, stats
 
 ROOT = str(Path(__file__).resolve().parents[3])
 CORES = os.cpu_count() or 1
@@ -108,3 +111,25 @@ def test_workers_1_is_one_server_on_the_port_as_before():
         children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
         if children.exists():
             assert children.read_text().split() == []  # one process
+
+
+def test_workers_1_has_stats_json_in_the_format_of_n_workers():
+    with serving("--workers", "1", "--port", "0", "--rerun", "off") as (proc, line):
+        port = front_port(line)
+        ws = connect(port)
+        try:
+            become_a_tab(ws)
+            until(lambda: drain(ws, 0.05) or stats(port)["n_sessions"] == 1, 30, "a session")
+            drain(ws, 0.5)
+            now = stats(port, last=0.4)
+            assert set(now) == TOP_KEYS and now["last_s"] == 0.4
+            (w,) = now["workers"]
+            assert set(w) == WORKER_KEYS and (w["worker"], w["port"], w["pid"]) == (
+                1,
+                port,
+                proc.pid,
+            )
+            (s,) = w["sessions"]
+            assert set(s) == SESSION_KEYS and s["sim_time"] > 0.3 and s["lag_p99"] is not None
+        finally:
+            ws.close()

@@ -21,7 +21,16 @@ from app.web.workers import exit_status
 from tests.support.raw_client import become_a_tab, connect, drain
 from tests.support.serving import serving
 from tests.support.waiting import until
-from tests.support.workers import collect_output, front_port, get, stats, worker
+from tests.support.workers import (
+    SESSION_KEYS,
+    TOP_KEYS,
+    WORKER_KEYS,
+    collect_output,
+    front_port,
+    get,
+    stats,
+    worker,
+)
 
 
 def _ready(balancer: Balancer, now: float = 0.0, **sessions: int) -> Balancer:
@@ -117,8 +126,9 @@ class _Pool:
         self.asked.append(address)
         return (self.choice, None) if self.reason is None else (None, self.reason)
 
-    def stats(self):
-        return {"sessions": 1, "workers": [{"worker": 1, "tabs": [{"rtf": 1.0}]}]}
+    def stats(self, last=None):
+        self.asked_stats = last
+        return {"n_sessions": 1, "workers": [{"worker": 1, "sessions": [{"rtf": 1.0}]}]}
 
 
 @pytest.fixture
@@ -175,7 +185,13 @@ def test_stats_json_for_this_machine_or_with_the_token(front):
     server = front(_Pool())
     r = get(server.port, "/stats.json")
     assert r.status == 200 and r.getheader("Content-Type") == "application/json"
-    assert json.loads(r.body)["workers"][0]["tabs"] == [{"rtf": 1.0}]
+    assert json.loads(r.body)["workers"][0]["sessions"] == [{"rtf": 1.0}]
+    pool = _Pool()
+    server = front(pool)
+    assert get(server.port, "/stats.json?last=10").status == 200 and pool.asked_stats == 10.0
+    for bad in ("0", "-1", "x", "61", "nan"):
+        r = get(server.port, f"/stats.json?last={bad}")
+        assert r.status == 400 and b"last must be > 0 and <= 60 s" in r.body, bad
     guarded = front(_Pool(), token="sesame")
     assert get(guarded.port, "/stats.json").status == 403
     assert get(guarded.port, "/stats.json?token=sesame").status == 200
@@ -208,7 +224,7 @@ def _tab_on_a_worker(port: int):
 
 
 def _sessions(stats: dict) -> dict[int, int]:
-    return {w["port"]: w["sessions"] for w in stats["workers"]}
+    return {w["port"]: w["n_sessions"] for w in stats["workers"]}
 
 
 def test_tabs_land_on_different_workers_and_a_killed_worker_is_reported_and_restarted():
@@ -221,27 +237,36 @@ def test_tabs_land_on_different_workers_and_a_killed_worker_is_reported_and_rest
             assert p1 != p2  # the second went elsewhere before the first had connected
             until(lambda: _sessions(stats(port)) == {p1: 1, p2: 1} or drain(ws1, 0.05)
                   or drain(ws2, 0.05), 30, "a session on each worker")  # fmt: skip
-            now = stats(port)
-            assert now["sessions"] == 2 and now["max_sessions"] == 8
-            first, second = worker(port, on_port=p1), worker(port, on_port=p2)
-            assert set(first["tabs"][0]) >= {"client", "sim_time", "lag", "lag_max", "lag_p99",
-                                             "rtf", "stalls", "steps", "batches", "paused",
-                                             "error"}  # fmt: skip
+            now = stats(port, last=2)
+            assert set(now) == TOP_KEYS and now["n_sessions"] == 2 and now["max_sessions"] == 8
+            second = worker(port, on_port=p2)
+            for w in now["workers"]:
+                assert set(w) == WORKER_KEYS and w["fresh"] and w["n_sessions"] == 1
+                (s,) = w["sessions"]
+                assert set(s) == SESSION_KEYS and s["lag_p99"] is not None and s["error"] is None
+            a = worker(port, on_port=p1)["sessions"][0]["sim_time"]
+            drain(ws1, 0.3)
+            b = worker(port, on_port=p1)["sessions"][0]["sim_time"]
+            assert 0.2 < b - a < 1.0  # as of each request, not of the last periodic report
             # Kill the second tab's worker: reported, restarted on its port; the first runs on.
             os.kill(second["pid"], signal.SIGKILL)
             until(lambda: any("killed by signal 9 (SIGKILL)" in x for x in lines), 20, "the log")
             said = next(x for x in lines if "killed by signal 9" in x)
             k = second["worker"]
             assert f"worker {k} (pid {second['pid']}, port {p2}) stopped" in said
-            t0 = worker(port, on_port=p1)["tabs"][0]
+            t0 = worker(port, on_port=p1)["sessions"][0]
             back = until(lambda: worker(port, k)["state"] == "ready" and worker(port, k), 120,
                          "the worker restarted")  # fmt: skip
             assert back["port"] == p2 and back["restarts"] == 1 and back["pid"] != second["pid"]
             assert back["last_exit"]["code"] == -9
-            t1 = until(lambda: drain(ws1, 0.1) or worker(port, on_port=p1)["tabs"][0]["sim_time"]
-                       > t0["sim_time"] + 1.0 and worker(port, on_port=p1)["tabs"][0], 20,
-                       "the first tab's session stepping on")  # fmt: skip
-            assert t1["client"] == t0["client"] and t1["error"] is None
+
+            def on_first():
+                drain(ws1, 0.1)
+                s = worker(port, on_port=p1)["sessions"][0]
+                return s["sim_time"] > t0["sim_time"] + 1.0 and s
+
+            t1 = until(on_first, 20, "the first tab's session stepping on")
+            assert t1["tab"] == t0["tab"] and t1["error"] is None
         finally:
             ws1.close()
             ws2.close()
