@@ -2,53 +2,53 @@
 
 `LoadReporter(server)` watches the server's tabs (a session hook, a close
 hook, a connect callback): it counts the clients that connect and keeps each
-session's batch lags of the last `LAG_HISTORY_S` (a listener on the session,
-one entry per batch). `report(last)` is what `/stats.json` shows of this
-server: the port, pid, session count and, per session, its `SessionStats`
-fields plus `lag_p99` (over the last `last` s when given, else over the
-session's own lag window, `Session.lag_percentile(99)`).
+session's last `LAG_RING` batch lags with their times (a listener on the
+session, one entry per batch; at least `LAG_HISTORY_S` of them).
+`report(last)` is what `/stats.json` shows of this server: the port, pid,
+session count and, per session, its `SessionStats` fields plus `lag_p99` (over
+the last `last` s when given, else over the session's own lag window,
+`Session.lag_percentile(99)`).
 """
 
 from __future__ import annotations
 
-import collections
 import dataclasses
 import math
 import os
-import threading
 import time
 
 import numpy as np
 
-LAG_HISTORY_S = 60.0  # batch lags kept per session for /stats.json?last=S, s
+LAG_HISTORY_S = 60.0  # the longest /stats.json?last=S, s
+LAG_RING = 16384  # batch lags kept per session (80 s of 5 ms batches), > LAG_HISTORY_S
 
 
 class _Lags:
-    """A session listener: the lag of each new batch, with the wall time it was seen."""
+    """A session listener: the lag of each new batch and the wall time it was seen, in a
+    ring of `LAG_RING` batches (numpy: cheap to write on the loop thread, cheap to read)."""
 
     def __init__(self, session: object) -> None:
         self.session = session
         self._batches = -1
-        self._lags: collections.deque[tuple[float, float]] = collections.deque()
-        self._lock = threading.Lock()
+        self._t = np.full(LAG_RING, -np.inf)  # monotonic time of each entry, s
+        self._lag = np.zeros(LAG_RING)
+        self._n = 0
 
     def __call__(self, samples: list) -> None:  # on the loop thread, after each batch
         st = self.session.stats
         if st.batches == self._batches:
             return  # no new batch (paused, or re-synced)
         self._batches = st.batches
-        now = time.monotonic()
-        with self._lock:
-            self._lags.append((now, st.lag))
-            while now - self._lags[0][0] > LAG_HISTORY_S:
-                self._lags.popleft()
+        i = self._n % LAG_RING
+        self._lag[i] = st.lag
+        self._t[i] = time.monotonic()
+        self._n += 1
 
     def percentile(self, q: float, last: float) -> float | None:
         """Percentile q of the lags of the batches in the last `last` s; None if none."""
-        since = time.monotonic() - last
-        with self._lock:
-            lags = [lag for t, lag in self._lags if t >= since]
-        return float(np.percentile(lags, q)) if lags else None
+        t, lag = self._t.copy(), self._lag.copy()
+        recent = lag[t >= time.monotonic() - last]
+        return float(np.percentile(recent, q)) if recent.size else None
 
 
 def _finite(x: object) -> object:

@@ -8,6 +8,7 @@ import json
 import os
 import signal
 import socket
+import types
 import urllib.parse
 
 import pytest
@@ -314,3 +315,23 @@ def test_a_worker_that_cannot_come_back_stays_down_and_without_workers_serve_exi
             for b in blockers:
                 b.close()
         until(lambda: any("no worker left" in x for x in lines), 10, "serve saying why")
+
+
+def test_lag_p99_over_the_last_seconds_counts_each_batch_once(monkeypatch):
+    import app.web.load_report as load_report
+
+    class Session:  # what the listener reads: the stats after each batch
+        stats = types.SimpleNamespace(batches=0, lag=0.0)
+
+    clock = [100.0]
+    monkeypatch.setattr(load_report.time, "monotonic", lambda: clock[0])
+    lags = load_report._Lags(Session())
+    for k in range(1, 301):  # 300 batches, 10 ms apart: lag 50 ms in the first 200
+        clock[0] += 0.01
+        Session.stats = types.SimpleNamespace(batches=k, lag=0.05 if k <= 200 else 0.001)
+        lags([])
+        lags([])  # a second call after the same batch adds nothing
+    assert lags.percentile(99, 0.5) == pytest.approx(0.001)  # the last 50 batches
+    assert lags.percentile(99, 10.0) == pytest.approx(0.05)
+    clock[0] += 5.0
+    assert lags.percentile(99, 1.0) is None  # no batch in the last second (paused)
