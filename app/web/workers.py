@@ -175,10 +175,10 @@ class WorkerPool:
             ready = multiprocessing.connection.wait(list(waitables), timeout=0.5)
             for obj in ready:
                 p = waitables[obj]
-                if obj is p.conn:
-                    self._read(p)
-                elif p.process.exitcode is not None or not p.process.is_alive():
+                if isinstance(obj, int):  # its process's sentinel: it exited
                     self._exited(p)
+                elif obj is p.conn:
+                    self._read(p)
 
     def _read(self, p: _Proc) -> None:
         try:
@@ -213,10 +213,10 @@ class WorkerPool:
         self._read(p)  # its last words, if any
         p.process.join(1.0)
         code = p.process.exitcode
-        _stop_group(p.process.pid)  # what a killed worker left running (its rerun viewer)
         with self._lock:
-            if self._stopping or p.state in ("failed", "stopped"):
-                return
+            if self._stopping or p.state in ("exited", "failed", "stopped"):
+                return  # stopping, or already seen
+            _stop_group(p.process.pid)  # what a killed worker left running (its rerun viewer)
             self.balancer.loads[p.spec.number].reset()
             if p.state == "starting" and not p.spec.generation:
                 p.state = "failed"  # at start-up: serve stops with its reason
