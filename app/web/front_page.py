@@ -110,7 +110,10 @@ class FrontServer:
 
         self.pool = pool
         self.door.routes[STATS_PATH] = stats_route(self.door, pool.stats)
-        self._sock.listen(BACKLOG)
+        try:
+            self._sock.listen(BACKLOG)
+        except OSError:  # another server bound it meanwhile, and listens first
+            raise PortInUse(f"port {self.port} on {self.door.host} is in use") from None
         self._server = ws_server.serve(
             _no_websocket,
             sock=self._sock,
