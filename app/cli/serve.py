@@ -5,21 +5,30 @@ haptic-guide serve [--host 127.0.0.1] [--port 8080|0|auto] [--scene NAME]
                    [--recordings DIR] [--token TOKEN] [--max-sessions N]
                    [--max-sessions-per-address N] [--idle-pause S] [--idle-timeout S]
                    [--max-recording-mb MB] [--recordings-budget-mb MB]
-                   [--law pkg.module:LAW | --law path/file.py:LAW ...]
+                   [--law pkg.module:LAW | --law path/file.py:LAW ...] [--workers N]
 
 Each `--law` is loaded and checked before the server starts (a bad one: one
 line on stderr, exit status 2) and joins the table of laws, so every tab's
 controller menu offers it with its parameters.
+
+`--workers N` (default: one per core, at most --max-sessions): with N > 1 this
+process is the front on --port (`app.web.front_page`), each new tab is sent to
+the least-loaded of N worker processes (`app.web.workers`), each a DemoServer
+on a port of its own with its share of --max-sessions. `--workers 1` is one
+DemoServer on --port, as before.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import dataclasses
 import logging
+import os
 import signal
 import sys
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 from app.cli.paths import add_law_arg, load_law_args, recordings_dir, rrd_output
 from app.web.capacity import (
@@ -43,6 +52,17 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="open the interactive guidance demonstrator in the browser",
         description="Serve the web demonstrator: drag the guided tool, feel PSMC.",
     )
+    _add_network_args(p)
+    _add_limit_args(p)
+    _add_scene_args(p)
+    _add_recording_args(p)
+    add_law_arg(p)
+    p.set_defaults(func=run)
+    return p
+
+
+def _add_network_args(p: argparse.ArgumentParser) -> None:
+    """--host, --port, --token, --workers."""
     p.add_argument(
         "--host",
         default="127.0.0.1",
@@ -54,7 +74,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         type=_port,
         default=8080,
         help="port 1-65535 (default 8080; taken: an error); 0: a free port picked by the "
-        "system; auto: the first free port from 8080 up",
+        "system; auto: the first free port from 8080 up. With --workers N > 1 the workers "
+        "listen on the next N ports (or free ones for 0 and auto)",
     )
     p.add_argument(
         "--token",
@@ -62,11 +83,20 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="join token (default: none on loopback, a random one otherwise); "
         "given, it is needed on loopback too",
     )
+    cores = _cores()
+    p.add_argument("--workers", type=_workers, default=None, metavar="N",
+                   help=f"server processes behind the one URL, each with its share of the tabs "
+                   f"(default: one per core, {cores} here, but not more than --max-sessions; "
+                   f"at most {cores}); 1: one process on --port, no front")  # fmt: skip
+
+
+def _add_limit_args(p: argparse.ArgumentParser) -> None:
+    """Sessions in all, per address, idle pause and free (for the whole server)."""
     p.add_argument("--max-sessions", type=_count, default=DEFAULT_MAX_SESSIONS, metavar="N",
-                   help=f"sessions at once (default {DEFAULT_MAX_SESSIONS}, from "
-                   "benchmarks/serve_sessions.py; see README)")  # fmt: skip
+                   help=f"sessions at once, over all workers (default {DEFAULT_MAX_SESSIONS}, "
+                   "from benchmarks/serve_sessions.py; see README)")  # fmt: skip
     p.add_argument("--max-sessions-per-address", type=_count, default=DEFAULT_MAX_PER_ADDRESS,
-                   metavar="N", help="sessions from one client address "
+                   metavar="N", help="sessions from one client address, over all workers "
                    f"(default {DEFAULT_MAX_PER_ADDRESS})")  # fmt: skip
     p.add_argument("--idle-pause", type=_seconds, default=DEFAULT_IDLE_PAUSE_S, metavar="S",
                    help="pause a session after S s without input "
@@ -74,12 +104,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--idle-timeout", type=_seconds, default=DEFAULT_IDLE_FREE_S, metavar="S",
                    help="free a session after S s without input "
                    f"(default {DEFAULT_IDLE_FREE_S:g}; 0: never)")  # fmt: skip
-    p.add_argument("--max-recording-mb", type=_megabytes, default=DEFAULT_MAX_BYTES / MB,
-                   metavar="MB", help="size cap of one Record-toggle recording "
-                   f"(default {DEFAULT_MAX_BYTES / MB:g} MB)")  # fmt: skip
-    p.add_argument("--recordings-budget-mb", type=_megabytes, default=DEFAULT_BUDGET_BYTES / MB,
-                   metavar="MB", help="all .rrd files in the recordings folder together "
-                   f"(default {DEFAULT_BUDGET_BYTES / MB:g} MB)")  # fmt: skip
+
+
+def _add_scene_args(p: argparse.ArgumentParser) -> None:
+    """--scene, --setting: what every new tab starts with."""
     p.add_argument(
         "--scene",
         default=DEFAULT_SCENE,
@@ -88,17 +116,30 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "or an experiment I-IV (default positioning)",
     )
     p.add_argument("--setting", default="C2", help="starting setting C0-C5 or PD (default C2)")
+
+
+def _add_recording_args(p: argparse.ArgumentParser) -> None:
+    """--record, --recordings and their caps, --rerun."""
     p.add_argument(
-        "--record", type=rrd_output, default=None, metavar="PATH.rrd", help="record to one .rrd"
-    )
+        "--record", type=rrd_output, default=None, metavar="PATH.rrd",
+        help="record every tab: the first to PATH.rrd, later ones to PATH-2.rrd, ...; with "
+        "--workers N > 1 those are worker 1's, worker k writes PATH-wk.rrd, PATH-wk-2.rrd, ...",
+    )  # fmt: skip
     p.add_argument(
         "--recordings",
         type=recordings_dir,
         default=None,  # DEFAULT_RECORDINGS, checked on first use (serving needs no writable cwd)
         metavar="DIR",
         help="folder for the page's Record toggle, one timestamped .rrd per recording "
-        f"(default {DEFAULT_RECORDINGS}/ in the current folder, created on first use)",
+        f"(default {DEFAULT_RECORDINGS}/ in the current folder, created on first use; "
+        "tabN-... files, wK-tabN-... from worker K >= 2)",
     )
+    p.add_argument("--max-recording-mb", type=_megabytes, default=DEFAULT_MAX_BYTES / MB,
+                   metavar="MB", help="size cap of one Record-toggle recording "
+                   f"(default {DEFAULT_MAX_BYTES / MB:g} MB)")  # fmt: skip
+    p.add_argument("--recordings-budget-mb", type=_megabytes, default=DEFAULT_BUDGET_BYTES / MB,
+                   metavar="MB", help="all .rrd files in the recordings folder together "
+                   f"(default {DEFAULT_BUDGET_BYTES / MB:g} MB)")  # fmt: skip
     p.add_argument(
         "--rerun",
         default="web",
@@ -106,9 +147,24 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="live rerun plots: web viewer on 127.0.0.1 linked from the page (default), "
         "native viewer (spawn), or off",
     )
-    add_law_arg(p)
-    p.set_defaults(func=run)
-    return p
+
+
+def _cores() -> int:
+    return os.cpu_count() or 1
+
+
+def _workers(text: str) -> int:
+    """argparse type: a number of worker processes, 1 to the number of cores."""
+    cores = _cores()
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
+    if n > cores:
+        raise argparse.ArgumentTypeError(f"at most the number of cores ({cores}), got {text!r}")
+    return n
 
 
 def _port(text: str) -> int | str:
@@ -170,52 +226,169 @@ def attach_telemetry(server: DemoServer, args: argparse.Namespace) -> Callable[[
 def run(args: argparse.Namespace) -> int:
     """Serve until Ctrl-C or SIGTERM. Returns the exit status."""
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    port = getattr(args, "port", 8080)
     try:
         load_law_args(args)  # before anything starts: the pages build their menus from the table
-        limits = Limits(
-            max_sessions=getattr(args, "max_sessions", DEFAULT_MAX_SESSIONS),
-            max_per_address=getattr(args, "max_sessions_per_address", DEFAULT_MAX_PER_ADDRESS),
-            idle_pause_s=getattr(args, "idle_pause", DEFAULT_IDLE_PAUSE_S),
-            idle_free_s=getattr(args, "idle_timeout", DEFAULT_IDLE_FREE_S),
-        )
+        limits = _limits(args)
+        workers = _worker_count(args, limits)
+        if workers > 1:
+            return _serve_workers(args, limits, workers)
         server = DemoServer(
             args.host,
-            8080 if port == "auto" else port,
-            args.scene,
-            args.setting,
+            8080 if getattr(args, "port", 8080) == "auto" else getattr(args, "port", 8080),
             verbose=False,
-            recordings=getattr(args, "recordings", None) or DEFAULT_RECORDINGS,
-            token=getattr(args, "token", None) or None,
-            next_free_port=port == "auto",
-            limits=limits,
-            max_recording_bytes=round(
-                getattr(args, "max_recording_mb", DEFAULT_MAX_BYTES / MB) * MB
-            ),
-            recordings_budget_bytes=round(
-                getattr(args, "recordings_budget_mb", DEFAULT_BUDGET_BYTES / MB) * MB
-            ),
+            next_free_port=getattr(args, "port", 8080) == "auto",
+            **_server_kwargs(args, limits),
         )
     except (ValueError, OSError) as exc:
-        print(f"haptic-guide serve: error: {exc}", file=sys.stderr, flush=True)
-        return 2
+        return _error(exc)
     close_telemetry = attach_telemetry(server, args)
+    _serve_stats(server, limits)
+    with _sigterm() as done:
+        _say_open(server.url, server.local_url)
+        try:
+            _wait(done)
+        finally:
+            server.stop()
+            if close_telemetry is not None:
+                close_telemetry()
+            print("haptic-guide: stopped", flush=True)
+    return 0
+
+
+def _serve_stats(server: DemoServer, limits: Limits) -> None:
+    """/stats.json on the one server (as the front of --workers N serves it)."""
+    from app.web.front_page import STATS_PATH, stats_route
+    from app.web.load_report import LoadReporter, one_server_stats
+
+    reporter = LoadReporter(server)
+    server.door.routes[STATS_PATH] = stats_route(
+        server.door, lambda last: one_server_stats(reporter, limits.max_sessions, last)
+    )
+
+
+def _limits(args: argparse.Namespace) -> Limits:
+    return Limits(
+        max_sessions=getattr(args, "max_sessions", DEFAULT_MAX_SESSIONS),
+        max_per_address=getattr(args, "max_sessions_per_address", DEFAULT_MAX_PER_ADDRESS),
+        idle_pause_s=getattr(args, "idle_pause", DEFAULT_IDLE_PAUSE_S),
+        idle_free_s=getattr(args, "idle_timeout", DEFAULT_IDLE_FREE_S),
+    )
+
+
+def _worker_count(args: argparse.Namespace, limits: Limits) -> int:
+    """--workers, or one per core (at most one per session allowed)."""
+    n = getattr(args, "workers", 1)
+    if n is None:
+        return max(1, min(_cores(), limits.max_sessions))
+    if n > limits.max_sessions:
+        raise ValueError(
+            f"--workers {n} is more than --max-sessions {limits.max_sessions}: "
+            "every worker needs at least one session"
+        )
+    return n
+
+
+def _server_kwargs(args: argparse.Namespace, limits: Limits) -> dict:
+    """The `DemoServer` keyword arguments of these flags (host and port aside)."""
+    return {
+        "scene": args.scene,
+        "setting": args.setting,
+        "recordings": getattr(args, "recordings", None) or DEFAULT_RECORDINGS,
+        "token": getattr(args, "token", None) or None,
+        "limits": limits,
+        "max_recording_bytes": round(
+            getattr(args, "max_recording_mb", DEFAULT_MAX_BYTES / MB) * MB
+        ),
+        "recordings_budget_bytes": round(
+            getattr(args, "recordings_budget_mb", DEFAULT_BUDGET_BYTES / MB) * MB
+        ),
+    }
+
+
+def _serve_workers(args: argparse.Namespace, limits: Limits, n: int) -> int:
+    """--workers N > 1: N worker processes behind the front (`app.web.front_page`)."""
+    from app.web.balance import Balancer, shares
+    from app.web.front_door import is_loopback, new_token
+    from app.web.front_page import FrontServer
+    from app.web.worker_process import WorkerSpec
+    from app.web.workers import WorkerFailed, WorkerPool
+
+    port = getattr(args, "port", 8080)
+    if port not in (0, "auto") and port + n > 65535:
+        raise ValueError(f"--port {port}: the {n} workers need the ports above it, up to 65535")
+    kwargs = _server_kwargs(args, limits)
+    if kwargs["token"] is None and not is_loopback(args.host):
+        kwargs["token"] = new_token()  # one token for the front and every worker
+    front = FrontServer(args.host, 8080 if port == "auto" else port, kwargs["token"],
+                        next_free_port=port == "auto")  # fmt: skip
+    split = shares(limits.max_sessions, n)
+    specs = [
+        WorkerSpec(
+            number=k,
+            host=args.host,
+            port=0 if port == 0 else front.port + k,
+            next_free_port=port == "auto",
+            server={**kwargs, "limits": dataclasses.replace(limits, max_sessions=split[k - 1])},
+            record=getattr(args, "record", None),
+            rerun=getattr(args, "rerun", "off") or "off",
+            laws=tuple(getattr(args, "law", None) or ()),
+        )
+        for k in range(1, n + 1)
+    ]
+    pool = WorkerPool(specs, Balancer(limits, split))
+    with _sigterm() as done:
+        try:
+            pool.start()
+        except (WorkerFailed, KeyboardInterrupt) as exc:
+            front.stop()
+            if isinstance(exc, KeyboardInterrupt):
+                raise
+            return _error(exc)
+        try:
+            front.serve(pool)
+            print(f"haptic-guide: {n} workers on ports {', '.join(map(str, pool.ports))}",
+                  flush=True)  # fmt: skip
+            _say_open(front.url, front.local_url)
+            status = _wait(done, pool.exhausted)
+        finally:
+            front.stop()
+            pool.stop()
+            print("haptic-guide: stopped", flush=True)
+    return status
+
+
+def _error(exc: Exception) -> int:
+    print(f"haptic-guide serve: error: {exc}", file=sys.stderr, flush=True)
+    return 2
+
+
+def _say_open(url: str, local_url: str) -> None:
+    print(f"haptic-guide: open {url} in a browser (Ctrl-C to stop)", flush=True)
+    if url != local_url:
+        print(f"haptic-guide: on this machine: {local_url}", flush=True)
+
+
+@contextlib.contextmanager
+def _sigterm() -> Iterator[threading.Event]:
+    """SIGTERM sets the event (instead of ending the process) inside the block."""
     done = threading.Event()
     previous = signal.signal(signal.SIGTERM, lambda *_: done.set())
-    print(f"haptic-guide: open {server.url} in a browser (Ctrl-C to stop)", flush=True)
-    if server.url != server.local_url:
-        print(f"haptic-guide: on this machine: {server.local_url}", flush=True)
     try:
-        while not done.wait(0.5):
-            pass
-    except KeyboardInterrupt:
-        pass
+        yield done
     finally:
         signal.signal(signal.SIGTERM, previous)
-        server.stop()
-        if close_telemetry is not None:
-            close_telemetry()
-        print("haptic-guide: stopped", flush=True)
+
+
+def _wait(done: threading.Event, failed: threading.Event | None = None) -> int:
+    """Until Ctrl-C or `done` (0), or `failed` (1: every worker gone)."""
+    try:
+        while not done.wait(0.5):
+            if failed is not None and failed.is_set():
+                print("haptic-guide serve: error: no worker left (see above)",
+                      file=sys.stderr, flush=True)  # fmt: skip
+                return 1
+    except KeyboardInterrupt:
+        pass
     return 0
 
 

@@ -1,0 +1,337 @@
+"""`serve --workers N`: the least-loaded choice, the front's redirect (real HTTP against
+the real front server), the file names per worker, and real worker processes (raw
+websocket clients, no browser): different workers, /stats.json, a worker killed."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import types
+import urllib.parse
+
+import pytest
+
+from app.web.balance import PENDING_S, STALE_S, Balancer, Load, shares
+from app.web.capacity import Limits
+from app.web.front_door import PortInUse
+from app.web.front_page import FrontServer, with_token
+from app.web.worker_process import record_path, toggle_label, worker_cookie
+from app.web.workers import exit_status
+from tests.support.raw_client import become_a_tab, connect, drain
+from tests.support.serving import serving
+from tests.support.waiting import until
+from tests.support.workers import (
+    SESSION_KEYS,
+    TOP_KEYS,
+    WORKER_KEYS,
+    collect_output,
+    front_port,
+    get,
+    stats,
+    worker,
+)
+
+
+def _ready(balancer: Balancer, now: float = 0.0, **sessions: int) -> Balancer:
+    """Every worker reports (w1=2: worker 1 has two sessions from address 'x')."""
+    for k, load in balancer.loads.items():
+        n = sessions.get(f"w{k}", 0)
+        load.report(n, ["x"] * n, n, now)
+    return balancer
+
+
+# -- the choice --------------------------------------------------------------------
+
+
+def test_shares_split_the_server_limit_over_the_workers():
+    assert shares(8, 2) == [4, 4] and shares(9, 2) == [5, 4] and shares(3, 3) == [1, 1, 1]
+    assert sum(shares(41, 6)) == 41
+    with pytest.raises(ValueError, match="--max-sessions 1 is less than --workers 2"):
+        shares(1, 2)
+
+
+def test_the_least_loaded_worker_gets_the_tab_ties_to_the_lower_number():
+    b = _ready(Balancer(Limits(max_sessions=12, max_per_address=12), [4, 4, 4]), w1=2, w3=1)
+    assert b.choose("a", 0.0) == (2, None)  # w2 has none
+    assert b.choose("b", 0.0) == (2, None)  # w2 has one pending, w3 one session: tie, w3 > w2
+    assert b.choose("c", 0.0) == (3, None)  # w1 2, w2 2 (pending), w3 1
+    assert [load.load for load in b.loads.values()] == [2, 2, 2]
+
+
+def test_two_tabs_right_after_each_other_land_on_different_workers():
+    b = _ready(Balancer(Limits(), [4, 4]))
+    first, _ = b.choose("127.0.0.1", 0.0)
+    second, _ = b.choose("127.0.0.1", 0.1)  # before the first has connected
+    assert {first, second} == {1, 2}
+
+
+def test_a_pending_redirect_settles_when_it_connects_or_after_a_while():
+    load = Load(1, share=4)
+    load.report(0, [], 0, 0.0)
+    load.pending.extend([(0.0, "a"), (1.0, "b")])
+    load.report(1, ["a"], 1, 1.5)  # one connect: the oldest pending redirect is the session
+    assert load.load == 2 and list(load.pending) == [(1.0, "b")]
+    load.report(1, ["a"], 1, 1.0 + PENDING_S + 0.1)  # never connected: forgotten
+    assert load.load == 1 and not load.pending
+
+
+def test_no_tab_for_a_worker_that_is_not_ready_silent_or_at_its_share():
+    b = Balancer(Limits(max_sessions=4, max_per_address=4), [2, 2])
+    assert b.choose("a", 0.0) == (None, "no worker is ready (starting or restarting)")
+    _ready(b, 0.0, w1=2)
+    assert b.choose("a", 0.0) == (2, None)  # w1 is at its share
+    assert b.choose("a", STALE_S + 1.0) == (None, "server full (4 sessions)")  # w2 silent
+    b.loads[2].reset()  # w2 died: its share is gone until it is back
+    assert b.choose("a", 0.0) == (None, "server full (2 sessions)")
+
+
+def test_the_limits_hold_over_all_workers_pending_redirects_included():
+    b = _ready(Balancer(Limits(max_sessions=4, max_per_address=2), [2, 2]))
+    assert b.choose("a", 0.0)[0] == 1 and b.choose("a", 0.0)[0] == 2
+    assert b.choose("a", 0.0) == (None, "server full (2 sessions per address, a)")
+    assert b.choose("b", 0.0)[0] == 1 and b.choose("b", 0.0)[0] == 2
+    assert b.choose("c", 0.0) == (None, "server full (4 sessions)")
+
+
+# -- names per worker ----------------------------------------------------------------
+
+
+def test_recordings_of_each_worker_have_their_own_names():
+    assert str(record_path("out/run.rrd", 1)) == "out/run.rrd"  # as one process
+    assert str(record_path("out/run.rrd", 2)) == "out/run-w2.rrd"
+    assert str(record_path("out/run.rrd", 2, 1)) == "out/run-w2-restart1.rrd"
+    assert str(record_path("out/run.rrd", 1, 2)) == "out/run-w1-restart2.rrd"
+    assert toggle_label("tab3", 1) == "tab3" and toggle_label("tab3", 2) == "w2-tab3"
+    assert exit_status(-9) == "killed by signal 9 (SIGKILL)" and exit_status(2) == "exit code 2"
+
+
+def test_the_redirect_target_keeps_the_query_and_puts_the_token_first():
+    assert with_token("/?fixedDpr=0.5", None) == "/?fixedDpr=0.5"
+    assert with_token("/?fixedDpr=0.5&token=old", "T") == "/?token=T&fixedDpr=0.5"
+    assert with_token("/", "T") == "/?token=T"
+
+
+# -- the front server, for real over HTTP, with a pool that is only its choice -------------
+
+
+class _Pool:
+    """What the front asks of a `WorkerPool`: a choice and the stats."""
+
+    def __init__(self, choice=(2, 45678, 1), reason=None) -> None:
+        self.choice, self.reason = choice, reason
+        self.asked: list[str | None] = []
+
+    def choose(self, address):
+        self.asked.append(address)
+        return (self.choice, None) if self.reason is None else (None, self.reason)
+
+    def stats(self, last=None):
+        self.asked_stats = last
+        return {"n_sessions": 1, "workers": [{"worker": 1, "sessions": [{"rtf": 1.0}]}]}
+
+
+@pytest.fixture
+def front():
+    servers: list[FrontServer] = []
+
+    def start(pool, token=None, host="127.0.0.1"):
+        server = FrontServer(host, 0, token)
+        server.serve(pool)
+        servers.append(server)
+        return server
+
+    yield start
+    for server in servers:
+        server.stop()
+
+
+def test_the_front_redirects_to_the_chosen_worker_at_the_host_name_the_browser_used(front):
+    pool = _Pool()
+    server = front(pool)
+    r = get(server.port, "/?fixedDpr=0.5", Host=f"localhost:{server.port}")
+    assert r.status == 303 and r.getheader("Cache-Control") == "no-store"
+    assert r.getheader("Location") == "http://localhost:45678/?fixedDpr=0.5"
+    assert r.getheader("Set-Cookie").startswith(f"{worker_cookie(45678)}=1;")  # start 1
+    assert pool.asked == ["127.0.0.1"]  # the client's address, for the per-address limit
+    r = get(server.port, "/some/page")
+    assert r.getheader("Location") == "http://127.0.0.1:45678/some/page"
+
+
+def test_the_front_applies_the_front_door_and_keeps_the_token(front):
+    pool = _Pool()
+    server = front(pool, token="sesame")
+    assert get(server.port, "/").status == 403  # no token
+    assert get(server.port, "/?token=wrong").status == 403
+    assert get(server.port, "/?token=sesame", Host=f"evil.example:{server.port}").status == 403
+    assert get(server.port, "/?token=sesame", Origin="http://evil.example").status == 403
+    assert pool.asked == []  # refused before any worker is chosen
+    r = get(server.port, "/?token=sesame&fixedDpr=0.5")
+    assert r.status == 303
+    assert r.getheader("Location") == "http://127.0.0.1:45678/?token=sesame&fixedDpr=0.5"
+    cookies = r.headers.get_all("Set-Cookie")
+    token_cookie = next(c for c in cookies if c.startswith(server.door.cookie_name))
+    r = get(server.port, "/", Cookie=token_cookie.split(";")[0])  # the token by cookie
+    assert r.status == 303 and r.getheader("Location").endswith("/?token=sesame")
+
+
+def test_a_full_server_is_503_with_the_reason(front):
+    server = front(_Pool(reason="server full (8 sessions)"))
+    r = get(server.port, "/")
+    assert r.status == 503 and b"Server full (8 sessions). This tab gets no session" in r.body
+
+
+def test_stats_json_for_this_machine_or_with_the_token(front):
+    server = front(_Pool())
+    r = get(server.port, "/stats.json")
+    assert r.status == 200 and r.getheader("Content-Type") == "application/json"
+    assert json.loads(r.body)["workers"][0]["sessions"] == [{"rtf": 1.0}]
+    pool = _Pool()
+    server = front(pool)
+    assert get(server.port, "/stats.json?last=10").status == 200 and pool.asked_stats == 10.0
+    for bad in ("0", "-1", "x", "61", "nan"):
+        r = get(server.port, f"/stats.json?last={bad}")
+        assert r.status == 400 and b"last must be > 0 and <= 60 s" in r.body, bad
+    guarded = front(_Pool(), token="sesame")
+    assert get(guarded.port, "/stats.json").status == 403
+    assert get(guarded.port, "/stats.json?token=sesame").status == 200
+
+
+def test_a_taken_port_is_an_error_and_auto_takes_the_next():
+    with socket.socket() as blocker:
+        blocker.bind(("127.0.0.1", 0))
+        blocker.listen()
+        port = blocker.getsockname()[1]
+        with pytest.raises(PortInUse, match=f"port {port} on 127.0.0.1 is in use"):
+            FrontServer("127.0.0.1", port, None)
+        other = FrontServer("127.0.0.1", port, None, next_free_port=True)
+        assert other.port > port
+        other.stop()
+
+
+# -- real workers --------------------------------------------------------------------------
+
+
+def _tab_on_a_worker(port: int):
+    """What a browser does: follow the redirect, open the websocket, send a camera."""
+    r = get(port, "/")
+    assert r.status == 303, r.body
+    worker_port = urllib.parse.urlsplit(r.getheader("Location")).port
+    cookie = r.getheader("Set-Cookie").split(";")[0]
+    ws = connect(worker_port, cookie=cookie)
+    become_a_tab(ws)
+    return worker_port, ws
+
+
+def _sessions(stats: dict) -> dict[int, int]:
+    return {w["port"]: w["n_sessions"] for w in stats["workers"]}
+
+
+def test_tabs_land_on_different_workers_and_a_killed_worker_is_reported_and_restarted():
+    with serving("--workers", "2", "--port", "0", "--rerun", "off", timeout=120) as (proc, line):
+        assert line, "the URL"
+        lines = collect_output(proc)
+        port = front_port(line)
+        (p1, ws1), (p2, ws2) = _tab_on_a_worker(port), _tab_on_a_worker(port)
+        try:
+            assert p1 != p2  # the second went elsewhere before the first had connected
+            until(lambda: _sessions(stats(port)) == {p1: 1, p2: 1} or drain(ws1, 0.05)
+                  or drain(ws2, 0.05), 30, "a session on each worker")  # fmt: skip
+            now = stats(port, last=2)
+            assert set(now) == TOP_KEYS and now["n_sessions"] == 2 and now["max_sessions"] == 8
+            second = worker(port, on_port=p2)
+            for w in now["workers"]:
+                assert set(w) == WORKER_KEYS and w["fresh"] and w["n_sessions"] == 1
+                (s,) = w["sessions"]
+                assert set(s) == SESSION_KEYS and s["lag_p99"] is not None and s["error"] is None
+            a = worker(port, on_port=p1)["sessions"][0]["sim_time"]
+            drain(ws1, 0.3)
+            b = worker(port, on_port=p1)["sessions"][0]["sim_time"]
+            assert 0.2 < b - a < 1.0  # as of each request, not of the last periodic report
+            # Kill the second tab's worker: reported, restarted on its port; the first runs on.
+            os.kill(second["pid"], signal.SIGKILL)
+            until(lambda: any("killed by signal 9 (SIGKILL)" in x for x in lines), 20, "the log")
+            said = next(x for x in lines if "killed by signal 9" in x)
+            k = second["worker"]
+            assert f"worker {k} (pid {second['pid']}, port {p2}) stopped" in said
+            t0 = worker(port, on_port=p1)["sessions"][0]
+            back = until(lambda: worker(port, k)["state"] == "ready" and worker(port, k), 120,
+                         "the worker restarted")  # fmt: skip
+            assert back["port"] == p2 and back["restarts"] == 1 and back["pid"] != second["pid"]
+            assert back["last_exit"]["code"] == -9
+
+            def on_first():
+                drain(ws1, 0.1)
+                s = worker(port, on_port=p1)["sessions"][0]
+                return s["sim_time"] > t0["sim_time"] + 1.0 and s
+
+            t1 = until(on_first, 20, "the first tab's session stepping on")
+            assert t1["tab"] == t0["tab"] and t1["error"] is None
+        finally:
+            ws1.close()
+            ws2.close()
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=60) == 0
+
+
+def _block(port: int) -> socket.socket:
+    """Take a port (as another program might) before a restarted worker binds it."""
+    blocker = socket.socket()
+    blocker.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    until(lambda: _try_bind(blocker, port), 10, f"port {port} free", 0.01)
+    blocker.listen()
+    return blocker
+
+
+def _try_bind(sock: socket.socket, port: int) -> bool:
+    try:
+        sock.bind(("127.0.0.1", port))
+    except OSError:
+        return False
+    return True
+
+
+def test_a_worker_that_cannot_come_back_stays_down_and_without_workers_serve_exits_1():
+    with serving("--workers", "2", "--port", "0", "--rerun", "off", timeout=120) as (proc, line):
+        assert line, "the URL"
+        lines = collect_output(proc)
+        port = front_port(line)
+        first, second = worker(port, 1), worker(port, 2)
+        blockers = []
+        try:
+            os.kill(second["pid"], signal.SIGKILL)
+            blockers.append(_block(second["port"]))  # every restart finds its port taken
+            until(lambda: worker(port, 2)["state"] == "failed", 120, "worker 2 given up")
+            assert any("not restarted (already 3 times)" in x for x in lines), lines
+            assert sum(f"port {second['port']} on 127.0.0.1 is in use" in x for x in lines) == 3
+            assert worker(port, 1)["state"] == "ready"  # the other serves on
+            r = get(port, "/")
+            assert r.status == 303 and f":{first['port']}/" in r.getheader("Location")
+            os.kill(first["pid"], signal.SIGKILL)
+            blockers.append(_block(first["port"]))
+            assert proc.wait(timeout=120) == 1  # no worker left
+        finally:
+            for b in blockers:
+                b.close()
+        until(lambda: any("no worker left" in x for x in lines), 10, "serve saying why")
+
+
+def test_lag_p99_over_the_last_seconds_counts_each_batch_once(monkeypatch):
+    import app.web.load_report as load_report
+
+    class Session:  # what the listener reads: the stats after each batch
+        stats = types.SimpleNamespace(batches=0, lag=0.0)
+
+    clock = [100.0]
+    monkeypatch.setattr(load_report.time, "monotonic", lambda: clock[0])
+    lags = load_report._Lags(Session())
+    for k in range(1, 301):  # 300 batches, 10 ms apart: lag 50 ms in the first 200
+        clock[0] += 0.01
+        Session.stats = types.SimpleNamespace(batches=k, lag=0.05 if k <= 200 else 0.001)
+        lags([])
+        lags([])  # a second call after the same batch adds nothing
+    assert lags.percentile(99, 0.5) == pytest.approx(0.001)  # the last 50 batches
+    assert lags.percentile(99, 10.0) == pytest.approx(0.05)
+    clock[0] += 5.0
+    assert lags.percentile(99, 1.0) is None  # no batch in the last second (paused)
