@@ -8,7 +8,6 @@ import json
 import os
 import signal
 import socket
-import types
 import urllib.parse
 
 import pytest
@@ -317,21 +316,22 @@ def test_a_worker_that_cannot_come_back_stays_down_and_without_workers_serve_exi
         until(lambda: any("no worker left" in x for x in lines), 10, "serve saying why")
 
 
-def test_lag_p99_over_the_last_seconds_counts_each_batch_once(monkeypatch):
-    import app.web.load_report as load_report
+def test_stats_line_has_the_lag_p99_of_the_last_seconds():
+    from app.realtime.loop import Loop
+    from app.realtime.session import Session
+    from app.web.load_report import session_stats
+    from scenes.world import make_world
 
-    class Session:  # what the listener reads: the stats after each batch
-        stats = types.SimpleNamespace(batches=0, lag=0.0)
-
-    clock = [100.0]
-    monkeypatch.setattr(load_report.time, "monotonic", lambda: clock[0])
-    lags = load_report._Lags(Session())
-    for k in range(1, 301):  # 300 batches, 10 ms apart: lag 50 ms in the first 200
-        clock[0] += 0.01
-        Session.stats = types.SimpleNamespace(batches=k, lag=0.05 if k <= 200 else 0.001)
-        lags([])
-        lags([])  # a second call after the same batch adds nothing
-    assert lags.percentile(99, 0.5) == pytest.approx(0.001)  # the last 50 batches
-    assert lags.percentile(99, 10.0) == pytest.approx(0.05)
-    clock[0] += 5.0
-    assert lags.percentile(99, 1.0) is None  # no batch in the last second (paused)
+    clock = [0.0]
+    s = Session(make_world("III", "C2"), clock=lambda: clock[0], loop=Loop(0.005, run=False))
+    assert session_stats(7, s, 1.0)["lag_p99"] is None  # no batch yet
+    for k in range(400):  # batches 50 ms apart (lag 50 ms), then 200 on time (5 ms)
+        clock[0] += 0.05 if k < 200 else 0.005
+        s.advance()
+    line = session_stats(7, s, 0.5)  # the last 0.5 s: 100 batches of 5 ms
+    assert (
+        line["tab"] == 7 and line["batches"] == 399 and line["stalls"] == 0
+    )  # the first sets the origin
+    assert line["lag_p99"] == pytest.approx(0.005, abs=0.001)
+    assert session_stats(7, s, None)["lag_p99"] == pytest.approx(0.05, abs=0.001)
+    assert set(line) >= {"sim_time", "lag", "lag_max", "rtf", "paused", "error"}
