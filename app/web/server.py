@@ -22,7 +22,7 @@ closes its file.
 
 The front door (`app.web.front_door`) refuses requests from other origins and, on a
 non-loopback `--host` (or with `--token`), without the join token. Sessions are
-bounded (`app.web.capacity`): a tab over `--max-sessions` or the per-address limit
+bounded (`app.web.capacity`, idle checks in `app.web.idle`): a tab over `--max-sessions` or the per-address limit
 gets a "server full" message and no session; a session without input pauses
 after `--idle-pause` s and is freed after `--idle-timeout` s (the tab can start
 a fresh one). A taken `--port` is an error (exit 2) unless `--port 0` / `auto`.
@@ -35,15 +35,14 @@ import itertools
 import logging
 import os
 import threading
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from app.web.capacity import (
     Limits,
-    minutes,
 )
+from app.web.idle import IdleKeeper, tell
 from app.web.startup import quiet_serving, start_page_server
 from app.web.tab import DEFAULT_RECORDINGS, TabApp
 from app.web.tab_record import DEFAULT_BUDGET_BYTES, DEFAULT_MAX_BYTES
@@ -64,7 +63,6 @@ SCENES = {
     "II": ("A", "tracking"),
 }
 DEFAULT_SCENE = "positioning"
-HOUSEKEEPING_PERIOD = 1.0  # wall time between idle checks, s
 
 
 class DemoServer:
@@ -107,11 +105,10 @@ class DemoServer:
         self.tabs: dict[int, TabApp] = {}
         self.addresses: dict[int, str | None] = {}  # client id -> address, per admitted session
         self.refused: dict[int, str] = {}  # client id -> why it got no session
-        self.freed: dict[int, viser.GuiButtonHandle] = {}  # freed tab -> its "fresh session" button
         self.errors: list[str] = []  # page refresh tracebacks of all tabs (for tests)
         self.session_hooks: list[Callable[[TabApp], None]] = []
         self.close_hooks: list[Callable[[TabApp], None]] = []
-        self._lock = threading.Lock()
+        self.lock = threading.Lock()  # guards tabs, addresses, refused and idle.freed
         self._closing: set[int] = set()  # tabs being closed
         self.loopback = is_loopback(host)
         if token is None and not self.loopback:
@@ -123,9 +120,7 @@ class DemoServer:
         )  # fmt: skip
         self.viser.on_client_connect(self._on_connect)
         self.viser.on_client_disconnect(self._disconnect)
-        self._stopping = threading.Event()
-        self._housekeeper = threading.Thread(target=self._housekeeping, daemon=True)
-        self._housekeeper.start()
+        self.idle = IdleKeeper(self)
 
     @property
     def port(self) -> int:
@@ -166,11 +161,12 @@ class DemoServer:
 
         peer = getattr(CONNECTION.get(), "remote_address", None)
         address = str(peer[0]) if peer else None
-        asyncio.get_running_loop().run_in_executor(None, self._connect, client, address)
+        asyncio.get_running_loop().run_in_executor(None, self.admit, client, address)
 
-    def _connect(self, client: viser.ClientHandle, address: str | None = None) -> None:
+    def admit(self, client: viser.ClientHandle, address: str | None = None) -> None:
+        """Give the tab a session, unless the limits refuse it (then it is told why)."""
         cid = client.client_id
-        with self._lock:
+        with self.lock:
             reason = self.limits.refusal(address, self.addresses.values())
             if reason is None:
                 self.addresses[cid] = address  # the slot is taken from now on
@@ -178,7 +174,7 @@ class DemoServer:
                 self.refused[cid] = reason
         if reason is not None:
             log.warning("tab %s from %s: no session: %s", cid, address, reason)
-            _tell(client, f"**{reason[0].upper()}{reason[1:]}.** This tab gets no session; "
+            tell(client, f"**{reason[0].upper()}{reason[1:]}.** This tab gets no session; "
                   "close another tab or try again later (reload the page).")  # fmt: skip
             return
         try:
@@ -193,25 +189,25 @@ class DemoServer:
                 recordings_budget_bytes=self.recordings_budget_bytes,
             )
             tab.on_error = self.errors.append
-            with self._lock:
+            with self.lock:
                 self.tabs[cid] = tab
             for hook in self.session_hooks:
                 hook(tab)
             tab.start()
         except Exception:
-            with self._lock:
+            with self.lock:
                 self.addresses.pop(cid, None)
             log.exception("tab %s: could not start a session", cid)
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
-        with self._lock:
+        with self.lock:
             self.refused.pop(client.client_id, None)
-            self.freed.pop(client.client_id, None)
-        self._close_tab(client.client_id)
+        self.idle.forget(client.client_id)
+        self.close_tab(client.client_id)
 
-    def _close_tab(self, cid: int) -> TabApp | None:
+    def close_tab(self, cid: int) -> TabApp | None:
         """Close a tab's session; it leaves `tabs` (and frees its slot) once closed."""
-        with self._lock:
+        with self.lock:
             tab = self.tabs.get(cid)
             if tab is None or cid in self._closing:
                 return None
@@ -224,62 +220,20 @@ class DemoServer:
                     log.exception("tab %s: close hook failed", cid)
             tab.close()
         finally:
-            with self._lock:
+            with self.lock:
                 self.tabs.pop(cid, None)
                 self.addresses.pop(cid, None)
                 self._closing.discard(cid)
         return tab
 
-    def _housekeeping(self) -> None:
-        """Every second: pause idle sessions, free those idle for too long."""
-        while not self._stopping.wait(HOUSEKEEPING_PERIOD):
-            now = time.monotonic()
-            with self._lock:
-                tabs = list(self.tabs.items())
-            for cid, tab in tabs:
-                try:
-                    if tab.idle_check(now, self.limits) == "free":
-                        self.free(cid)
-                except Exception:
-                    log.exception("tab %s: idle check failed", cid)
-
-    def free(self, cid: int) -> None:
-        """Free a tab's session (idle too long); the tab keeps a button for a fresh one."""
-        address = self.addresses.get(cid)
-        tab = self._close_tab(cid)
-        if tab is None:
-            return
-        client = tab.client
-        log.info("tab %s: session freed after %s without input", cid,
-                 minutes(self.limits.idle_free_s))  # fmt: skip
-        try:
-            client.scene.reset()
-            client.gui.reset()
-            _tell(client, f"**Session freed:** no input for {minutes(self.limits.idle_free_s)}.")
-            button = client.gui.add_button("Start a fresh session", color="green")
-        except Exception:  # the tab went away meanwhile
-            return
-        with self._lock:
-            self.freed[cid] = button
-
-        def fresh(_event) -> None:
-            with self._lock:
-                if self.freed.pop(cid, None) is None:
-                    return  # already restarted
-            client.gui.reset()
-            self._connect(client, address)
-            tab = self.tabs.get(cid)
-            if tab is not None:
-                tab.page.show_note(
-                    "A fresh session: the previous one was freed after "
-                    f"{minutes(self.limits.idle_free_s)} without input."
-                )
-
-        button.on_click(fresh)
+    @property
+    def freed(self) -> dict:
+        """Freed tab -> its "Start a fresh session" button."""
+        return self.idle.freed
 
     def stop(self) -> None:
-        self._stopping.set()
-        with self._lock:
+        self.idle.stop()
+        with self.lock:
             tabs, self.tabs = list(self.tabs.values()), {}
             self.addresses.clear()
         for tab in tabs:
@@ -308,12 +262,3 @@ def _check_bytes(**caps: int) -> None:
     for name, n in caps.items():
         if not (isinstance(n, int) and n > 0):
             raise ValueError(f"{name} must be > 0 bytes, got {n!r}")
-
-
-def _tell(client: viser.ClientHandle, markdown: str) -> None:
-    """A message at the top of a tab that has no session."""
-    try:
-        client.gui.configure_theme(control_width="medium", show_logo=False)
-        client.gui.add_markdown(markdown)
-    except Exception:  # the tab went away meanwhile
-        log.debug("could not tell tab %s: %s", client.client_id, markdown)
