@@ -23,6 +23,10 @@ class Commands(Generic[W]):
         self._queue.append((fn, fut))
         return fut
 
+    def __len__(self) -> int:
+        """Commands waiting."""
+        return len(self._queue)
+
     def run(self, world: Callable[[], W]) -> None:
         """Run every queued command, in order, on `world()` as it is when the command runs
         (a command may replace the world); exceptions go to their Futures."""

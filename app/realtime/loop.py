@@ -8,7 +8,9 @@ cost one thread waking every 5 ms instead of N threads contending for the
 GIL. The pages share another loop at the refresh rate. A job that raises is
 logged and reported to its `on_error`; the other jobs go on. A behind-
 schedule loop does not make up lost ticks (each job catches up by itself).
-With no jobs the thread sleeps until one is added.
+A job returns False when it had nothing to do (a quiet session); when no job
+of a tick had anything to do, the thread sleeps until `wake()` (new input)
+or `IDLE_WAIT`, and with no jobs at all until one is added.
 
 `shared(period, clock, sleep)` returns the process's loop for that period
 (and clock, for tests that inject one); it starts its thread on first use.
@@ -24,7 +26,8 @@ from collections.abc import Callable, Hashable
 
 log = logging.getLogger(__name__)
 
-Job = Callable[[], None]
+Job = Callable[[], object]  # returns False when it had nothing to do
+IDLE_WAIT = 0.25  # longest sleep when no job had anything to do, s
 
 
 class Loop:
@@ -53,6 +56,7 @@ class Loop:
         self._current: Hashable | None = None  # the key of the job running now
         self._thread: threading.Thread | None = None
         self._run_thread = run
+        self._woken = False
 
     def add(self, key: Hashable, job: Job, on_error: Callable[[BaseException], None] | None = None
             ) -> None:  # fmt: skip
@@ -76,6 +80,12 @@ class Loop:
             ):
                 self._cond.wait(0.05)
 
+    def wake(self) -> None:
+        """Run the next tick now if the thread sleeps for want of work (input came)."""
+        with self._cond:
+            self._woken = True
+            self._cond.notify_all()
+
     def __contains__(self, key: Hashable) -> bool:
         with self._cond:
             return key in self._jobs
@@ -89,18 +99,21 @@ class Loop:
         """Jobs are being run: by the thread, or by the caller (run=False)."""
         return not self._run_thread or (self._thread is not None and self._thread.is_alive())
 
-    def run_once(self) -> None:
-        """One tick: call every job once, in order."""
+    def run_once(self) -> bool:
+        """One tick: call every job once, in order. True if any had something to do
+        (returned anything but False, or raised)."""
         with self._cond:
             jobs = list(self._jobs.items())
+        busy = False
         for key, (job, on_error) in jobs:
             with self._cond:
                 if key not in self._jobs:  # removed during this tick
                     continue
                 self._current = key
             try:
-                job()
+                busy |= job() is not False
             except Exception as exc:  # one job's failure never stops the others
+                busy = True
                 log.exception("%s: job %r failed", self.name, key)
                 if on_error is not None:
                     try:
@@ -111,6 +124,7 @@ class Loop:
                 with self._cond:
                     self._current = None
                     self._cond.notify_all()
+        return busy
 
     def _wait(self, dt: float) -> None:
         if self._sleep is not None:
@@ -125,7 +139,13 @@ class Loop:
                 while not self._jobs:  # nothing to do: sleep until a job comes
                     self._cond.wait()
                     next_t = self._clock()
-            self.run_once()
+            if not self.run_once():  # nothing to do: sleep until input (or a while)
+                with self._cond:
+                    if not self._woken:
+                        self._cond.wait(IDLE_WAIT)
+                    self._woken = False
+                next_t = self._clock()
+                continue
             next_t += self.period
             now = self._clock()
             if next_t < now:  # behind schedule: do not try to make up ticks

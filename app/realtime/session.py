@@ -14,12 +14,20 @@ instead of spiralling, and counts the stall. T is fixed, so the physics (and
 every sample) is the same at any speed: only *when* a batch runs depends on the
 wall clock, never what it computes.
 
-Only the loop thread touches the world (pymunk spaces are not thread-safe):
-UI callbacks call `submit(fn)`, and `fn(world)` runs on the loop thread at
-the start of the session's next batch. An exception inside a command fails
-its future; an exception while stepping is recorded in `stats.error`, the
-session pauses, and it keeps serving commands (so a reset can recover); the
-other sessions of the loop never notice. Nothing here
+A session made with `quiet_after` (a browser tab's) turns quiet after that
+long without a command: the loop skips it, and whoever shows it calls
+`catch_up()` before each snapshot (the page refresh, at 30 Hz), which runs
+the batch then. It costs fewer wake-ups, and the loop sleeps when all its
+sessions are quiet. The next command wakes the loop, runs at the sim time
+the session was last brought to (at most one refresh behind), and the
+session is batched every `batch_period` again.
+
+Only batches touch the world (pymunk spaces are not thread-safe; a batch
+holds the session's lock): UI callbacks call `submit(fn)`, and `fn(world)`
+runs at the start of the session's next batch. An exception inside a
+command fails its future; an exception while stepping is recorded in
+`stats.error`, the session pauses, and it keeps serving commands (so a
+reset can recover); the other sessions of the loop never notice. Nothing here
 knows about viser or the world's internals: the world needs `step()`, `t` and
 `T`; `view(world)` extracts whatever the UI wants to copy.
 """
@@ -82,7 +90,9 @@ class Session(Generic[W]):
     """Run `world` in real time on the shared loop (call `start()`).
 
     view: called under the lock with the world, returns a picklable/immutable
-    summary for the UI (default: None). clock/sleep: injectable for tests
+    summary for the UI (default: None). quiet_after: s without a command after
+    which the session is quiet: the loop skips it and `catch_up()` (the page
+    refresh) runs its batches instead (None: never quiet). clock/sleep: injectable for tests
     (a session with its own clock gets the loop of that clock). loop: the
     loop to run on (default: the process's loop of `batch_period`).
     """
@@ -99,16 +109,21 @@ class Session(Generic[W]):
         sleep: Callable[[float], None] | None = None,
         name: str = "session",
         loop: Loop | None = None,
+        quiet_after: float | None = None,
     ) -> None:
         if not (batch_period > 0 and math.isfinite(batch_period)):
             raise ValueError(f"batch_period must be > 0 s, got {batch_period!r}")
         if not (max_catchup > 0 and math.isfinite(max_catchup)):
             raise ValueError(f"max_catchup must be > 0 s, got {max_catchup!r}")
+        if quiet_after is not None and not (quiet_after >= 0 and math.isfinite(quiet_after)):
+            raise ValueError(f"quiet_after must be >= 0 s or None, got {quiet_after!r}")
         self.name = name
         self._world = world
         self._view = view or (lambda w: None)
         self._max_catchup = max_catchup
         self._clock = clock
+        self._quiet_after = quiet_after
+        self._last_input = clock()
         self._loop = loop if loop is not None else shared(batch_period, clock, sleep)
 
         self._lock = threading.Lock()
@@ -158,7 +173,10 @@ class Session(Generic[W]):
             fut: Future = Future()
             fut.set_exception(RuntimeError(f"{self.name} stopped"))
             return fut
-        return self._commands.add(fn)
+        self._last_input = self._clock()
+        fut = self._commands.add(fn)
+        self._loop.wake()
+        return fut
 
     def call(self, fn: Callable[[W], Any], timeout: float = 2.0) -> Any:
         """`submit(fn)` and wait for its result (raises what fn raised).
@@ -184,6 +202,20 @@ class Session(Generic[W]):
     def world(self) -> W:
         """The world. Only for code on the loop thread: commands and listeners."""
         return self._world
+
+    @property
+    def quiet(self) -> bool:
+        """No command for `quiet_after` s: the loop leaves this session to `catch_up()`."""
+        q = self._quiet_after
+        return q is not None and self._clock() - self._last_input > q
+
+    def catch_up(self) -> list[Sample]:
+        """Run a batch now if the session is quiet (else the loop runs them). A page
+        refresh calls this before its snapshot: a quiet tab is stepped at the refresh
+        rate, in larger batches, and shows a state that is up to date."""
+        if self._stop.is_set() or not self.quiet:
+            return []
+        return self.advance()
 
     def pause(self, paused: bool = True) -> None:
         """Stop stepping (commands still run); resuming re-syncs the clock."""
@@ -302,9 +334,13 @@ class Session(Generic[W]):
 
     # ----------------------------------------------------------- on the loop
 
-    def _batch(self) -> None:
-        if not self._stop.is_set():
-            self.advance()
+    def _batch(self) -> bool:
+        """The loop's job: one batch, unless stopped or quiet with no command waiting
+        (then False: nothing done)."""
+        if self._stop.is_set() or (self.quiet and not len(self._commands)):
+            return False
+        self.advance()
+        return True
 
     def _batch_failed(self, exc: BaseException) -> None:
         """A batch raised outside the stepping (a bug): pause this session only."""

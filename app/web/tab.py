@@ -28,6 +28,7 @@ if TYPE_CHECKING:  # viser is imported when serving, not when the CLI parses arg
 log = logging.getLogger(__name__)
 
 REFRESH_HZ = 30.0  # page redraws per second
+QUIET_AFTER = 1.0  # s without input after which the page refresh steps the session
 DEFAULT_RECORDINGS = "recordings"  # the Record toggle's folder, under the current directory
 
 
@@ -58,6 +59,7 @@ class TabApp:
             build_world(device, task, setting, seed),
             view=view_of,
             name=f"session-{client.client_id}",
+            quiet_after=QUIET_AFTER,
         )
         self.page = Page(client, self.session)
         self.recorder: TabRecorder | None = None
@@ -139,6 +141,7 @@ class TabApp:
     def _refresh(self) -> None:
         """One redraw of the page (a job of the shared refresh loop)."""
         try:
+            self.session.catch_up()  # a quiet session is stepped here, not by the loop
             self.page.refresh(self.session.snapshot(), time.perf_counter())
         except Exception:  # one tab's page error never stops the others
             self.refresh_errors += 1

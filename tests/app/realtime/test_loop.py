@@ -34,7 +34,7 @@ def _drive(sessions, loop, clock, ticks, *, stall_at=None, fail=None):
     moves queued as a tab would. Returns each session's samples as an array."""
     got = {id(s): [] for s in sessions}
     for s in sessions:
-        s.add_listener(lambda samples, key=id(s): got[key].extend(samples))
+        s.add_listener(got[id(s)].extend)
         s.submit(lambda w: w.hand.grab(w.device.position()))
         s.start()
     for k in range(ticks):
@@ -186,3 +186,72 @@ def test_shared_loops_are_per_period_and_bad_periods_are_refused():
     assert shared(0.005) is not shared(1 / 30)
     with pytest.raises(ValueError, match="period"):
         Loop(0.0)
+
+
+def test_a_quiet_session_is_stepped_by_catch_up_and_gives_the_same_samples():
+    clock = FakeClock()
+    loop_a, loop_b = Loop(0.005, clock=clock, run=False), Loop(0.005, clock=clock, run=False)
+    a = Session(make_world("III", "C2", seed=3), clock=clock, loop=loop_a)
+    b = Session(make_world("III", "C2", seed=3), clock=clock, loop=loop_b, quiet_after=0.05)
+    got = {"a": [], "b": []}
+    a.add_listener(got["a"].extend)
+    b.add_listener(got["b"].extend)
+    quiet_ticks = 0
+    for s in (a, b):
+        s.submit(lambda w: w.hand.grab(w.device.position()))
+        s.start()
+    for k in range(400):
+        clock.now += 0.005
+        loop_a.run_once()
+        loop_b.run_once()
+        quiet_ticks += b.quiet
+        if k % 6 == 5:  # the page refresh, at 1/30 s
+            b.catch_up()
+        if k % 42 == 41:  # a pointer move every 0.21 s, just after a refresh (so both
+            x = 0.01 * (k // 42 % 3)  # worlds take it at the same sim time)
+            for s in (a, b):
+                s.submit(lambda w, x=x: w.hand.set_target(x, 0.0))
+    assert quiet_ticks > 200  # b spent most of the run quiet
+    assert a.catch_up() == []  # never quiet: the loop steps it
+    b.catch_up()
+    assert np.array_equal(np.array(got["a"]), np.array(got["b"]), equal_nan=True)
+    assert b.stats.batches < a.stats.batches  # fewer, larger batches
+
+
+def test_the_loop_sleeps_when_no_job_has_work_until_woken(monkeypatch):
+    import app.realtime.loop as loop_module
+
+    monkeypatch.setattr(loop_module, "IDLE_WAIT", 60.0)
+    loop = Loop(0.001)
+    calls = []
+    called = threading.Event()
+
+    def job():
+        calls.append(1)
+        called.set()
+        return False  # nothing to do
+
+    loop.add("quiet", job)
+    assert called.wait(5)
+    time.sleep(0.3)
+    n = len(calls)
+    assert n <= 2  # asleep: not called every 1 ms
+    called.clear()
+    loop.wake()  # input came
+    assert called.wait(5) and len(calls) > n
+    loop.remove("quiet")
+
+
+def test_submit_wakes_a_sleeping_loop_and_the_session_is_batched_again():
+    loop = Loop(0.005, name="test-quiet")
+    s = Session(make_world("III", "C2"), loop=loop, quiet_after=0.0).start()
+    try:
+        assert s.call(lambda w: w.t, timeout=5) >= 0.0  # a quiet session's command runs
+        assert s.quiet  # no command since: quiet, the loop skips it
+        t0 = s.stats.sim_time
+        time.sleep(0.2)
+        assert s.stats.sim_time == t0  # nobody caught it up
+        s.catch_up()
+        assert s.stats.sim_time > t0
+    finally:
+        s.stop()
