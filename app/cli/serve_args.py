@@ -134,12 +134,7 @@ def cores() -> int:
 def _workers(text: str) -> int:
     """argparse type: a number of worker processes, 1 to the number of cores."""
     most = cores()
-    try:
-        n = int(text)
-    except ValueError:
-        n = 0
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
+    n = _count(text)
     if n > most:
         raise argparse.ArgumentTypeError(f"at most the number of cores ({most}), got {text!r}")
     return n

@@ -78,7 +78,8 @@ def _split_host(value: str) -> tuple[str, int | None]:
     return (parts.hostname or "").lower(), port
 
 
-def _cookies(header: str | None) -> dict[str, str]:
+def cookies(header: str | None) -> dict[str, str]:
+    """The name=value pairs of a Cookie header."""
     out: dict[str, str] = {}
     for part in (header or "").split(";"):
         name, sep, value = part.strip().partition("=")
@@ -141,7 +142,7 @@ class FrontDoor:
         given = query.get("token", [None])[-1]
         if given is not None and hmac.compare_digest(given.encode(), self.token.encode()):
             return Verdict(True, set_cookie=True)
-        cookie = _cookies(headers.get("Cookie")).get(self.cookie_name)
+        cookie = cookies(headers.get("Cookie")).get(self.cookie_name)
         if cookie is not None and hmac.compare_digest(cookie.encode(), self.token.encode()):
             return Verdict(True)
         return Verdict(False, "the join token is missing or wrong")

@@ -118,13 +118,13 @@ class _Worker:
     async def _on_connect(self, client) -> None:
         """viser's connect callback (on its loop): note a tab sent to an earlier start
         of this worker."""
-        from app.web.front_door import CONNECTION
+        from app.web.front_door import CONNECTION, cookies
 
         if not self.spec.generation:
             return
         request = getattr(CONNECTION.get(), "request", None)
-        cookies = _cookies(request.headers.get("Cookie") if request is not None else None)
-        sent_to = cookies.get(worker_cookie(self.server.port))
+        jar = cookies(request.headers.get("Cookie") if request is not None else None)
+        sent_to = jar.get(worker_cookie(self.server.port))
         if sent_to is not None and sent_to != str(self.spec.generation):
             threading.Thread(target=self._note, args=(client.client_id,), daemon=True).start()
 
@@ -155,15 +155,6 @@ class _Worker:
         self.server.stop()
         if self.close_telemetry is not None:
             self.close_telemetry()
-
-
-def _cookies(header: str | None) -> dict[str, str]:
-    out: dict[str, str] = {}
-    for part in (header or "").split(";"):
-        name, sep, value = part.strip().partition("=")
-        if sep:
-            out[name] = value
-    return out
 
 
 def _serve_parent(worker: _Worker, done: threading.Event) -> None:
