@@ -44,7 +44,8 @@ def start_server(workers: int, n: int, repo: str) -> tuple[subprocess.Popen, str
     limit = str(max(n, 1))
     proc = subprocess.Popen(
         [sys.executable, "-m", "app", "serve", "--port", "0", "--workers", str(workers),
-         "--rerun", "off", "--recordings", tempfile.gettempdir(), "--idle-pause", "0", "--idle-timeout", "0",
+         "--rerun", "off", "--recordings", tempfile.gettempdir(),
+         "--idle-pause", "0", "--idle-timeout", "0",
          "--max-sessions", limit, "--max-sessions-per-address", limit],
         cwd=repo, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
     )  # fmt: skip

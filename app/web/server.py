@@ -25,7 +25,8 @@ non-loopback `--host` (or with `--token`), without the join token. Sessions are
 bounded (`app.web.capacity`, idle checks in `app.web.idle`): a tab over
 `--max-sessions` or the per-address limit gets a "server full" message and no
 session; a session without input pauses after `--idle-pause` s and is freed
-after `--idle-timeout` s (the tab can start a fresh one). A taken `--port` is an error (exit 2) unless `--port 0` / `auto`.
+after `--idle-timeout` s (the tab can start a fresh one). A taken `--port` is
+an error (exit 2) unless `--port 0` / `auto`.
 """
 
 from __future__ import annotations
