@@ -1,0 +1,248 @@
+"""What our page costs the browser, against a bare viser page (prints numbers).
+
+    python benchmarks/page_cost.py [--rounds 3] [--repo PATH ...] [--viewport 1280x800]
+
+The same headless Chromium, the same viewport, the same run, one page at a
+time: (a) the demonstrator's page (a `DemoServer` started from the code of
+each `--repo`, default: the current folder), and (b) a bare viser page with
+one draggable disc (one node whose `on_drag` moves it to the pointer;
+nothing else, the environment map off and the camera straight down as on
+our page). Each server runs in its own process (benchmarks/_page_servers.py,
+started in the repo's folder), so both pay the same transport; the pages
+are opened and closed in turn, round after round (alternating the order),
+and the numbers are medians over the rounds.
+
+For each page:
+
+- drag: press on the disc (our page: the tool's grab pad), 40 pointer
+  moves (`page.mouse.move`, back to back, timed with the wall clock), release;
+  our server streams the world the drag moves;
+- hover: 40 moves over the same place, no button;
+- latency, idle and while streaming: the server moves a probe node every
+  150 ms and flushes; the page notes the first animation frame in which the
+  probe's three.js object has moved (`__viserMutable.nodeRefFromName`).
+  "Streaming": our page with the autopilot driving the tool, the bare page
+  with its disc moved at 30 Hz.
+
+Then the ratio ours / bare of each (targets: <= 1.5 for the drag and the
+latency). Software WebGL on a shared 2-core machine: only the ratios of one
+run mean much.
+
+    python benchmarks/page_cost.py --messages [--repo PATH ...]
+
+instead counts what our server sends one tab while a drag streams (a raw
+websocket client, no browser): websocket frames, messages and kB per second,
+messages per frame, and the most frequent messages.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve()
+sys.path.insert(0, str(HERE.parents[1]))
+
+from benchmarks._page_servers import BARE_DISC, PROBE, Child  # noqa: E402
+
+PROBE_PERIOD = 0.15  # wall time between probe moves, s
+MEASURES = ("drag", "hover", "latency idle", "latency streaming")
+
+# --------------------------------------------------------------------- the browser side
+
+WATCH = """(name) => {
+  window.__seen = [];
+  let last = null;
+  const tick = () => {
+    const o = window.__viserMutable.nodeRefFromName[name];
+    if (o) {
+      const x = o.position.x;
+      if (last !== null && x !== last)
+        window.__seen.push([x, performance.timeOrigin + performance.now()]);
+      last = x;
+    }
+    requestAnimationFrame(tick);
+  };
+  requestAnimationFrame(tick);
+}"""
+PROJECT = """(name) => {
+  const m = window.__viserMutable;
+  const o = m && m.nodeRefFromName[name];
+  if (!o || !m.camera || !m.canvas) return null;
+  o.updateWorldMatrix(true, false);
+  const v = o.getWorldPosition(o.position.clone()).project(m.camera);
+  const r = m.canvas.getBoundingClientRect();
+  return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
+}"""
+READY = """(names) => {
+  const m = window.__viserMutable;
+  if (!m || !m.canvas || !m.camera) return false;
+  for (const n of names) if (m.nodeRefFromName[n] === undefined) return false;
+  return getComputedStyle(m.canvas).opacity === '1';
+}"""
+
+
+def open_page(ctx, child: Child, grab: str, dpr: float):
+    page = ctx.new_page()
+    sep = "&" if "?" in child.url else "?"
+    page.goto(f"{child.url}{sep}fixedDpr={dpr:g}")
+    if child.ask("tab") != ["ok"]:
+        raise RuntimeError(f"{child.kind}: no client with a camera within 60 s")
+    page.wait_for_function(READY, arg=[grab, PROBE], timeout=60_000)
+    time.sleep(1.0)  # the first frames, fonts and plots
+    return page
+
+
+def moves(page, start, n: int, step: float, drag: bool) -> float:
+    """Wall time (s) of n pointer moves from `start`, `step` px apart in x."""
+    x0, y0 = start
+    page.mouse.move(x0, y0)
+    if drag:
+        page.mouse.down()
+    t0 = time.perf_counter()
+    for i in range(1, n + 1):
+        page.mouse.move(x0 + i * step, y0 + 0.3 * i)
+    dt = time.perf_counter() - t0
+    if drag:
+        page.mouse.up()
+    return dt
+
+
+def latency(page, child: Child, n: int, base: float) -> float:
+    """Median (s) from a probe move on the server to the first frame that shows it."""
+    page.evaluate(WATCH, PROBE)
+    time.sleep(0.3)
+    sent = {}
+    for i in range(1, n + 1):
+        x = round(base + 0.001 * i, 6)
+        sent[x] = float(child.ask("probe", x)[1])
+        time.sleep(PROBE_PERIOD)
+    time.sleep(0.5)
+    lat = []
+    for x, t_ms in page.evaluate("() => window.__seen"):
+        for key in list(sent):
+            if abs(x - key) <= 1e-7:
+                lat.append(t_ms / 1e3 - sent.pop(key))
+                break
+    if sent:
+        print(f"  ({child.kind}: {len(sent)} of {n} probe moves not seen)")
+    return statistics.median(lat) if lat else math.nan
+
+
+def measure(ctx, child: Child, args, r: int) -> dict[str, float]:
+    grab = "/ws/tool_grab" if child.kind == "ours" else BARE_DISC
+    page = open_page(ctx, child, grab, args.dpr)
+    try:
+        out = {}
+        xy = page.evaluate(PROJECT, grab)
+        step = 2.0 if r % 2 == 0 else -2.0
+        out["hover"] = moves(page, (xy[0] + 25, xy[1] + 25), args.moves, step, drag=False)
+        time.sleep(0.5)
+        xy = page.evaluate(PROJECT, grab)
+        out["drag"] = moves(page, xy, args.moves, step, drag=True)
+        after = page.evaluate(PROJECT, grab)
+        if math.dist(xy, after) < 5:
+            print(f"  ({child.kind}: the drag did not move {grab})")
+        time.sleep(1.5)  # ours: let the tool settle
+        out["latency idle"] = latency(page, child, args.changes, 0.2 + 0.1 * r)
+        child.ask("stream")
+        time.sleep(1.0)
+        out["latency streaming"] = latency(page, child, args.changes, 0.25 + 0.1 * r)
+        child.ask("still")
+        return out
+    finally:
+        page.close()
+
+
+def report(results: dict[str, list[dict[str, float]]]) -> None:
+    med = {k: {m: statistics.median(d[m] for d in v) for m in MEASURES} for k, v in results.items()}
+    bare = med["bare"]
+    n = len(results["bare"])
+    print(f"\npage_cost: medians of {n} rounds (40 moves: total ms; latency: median ms)")
+    print(f"  {'page':28s}" + "".join(f"{m:>19s}" for m in MEASURES))
+    for name, m in med.items():
+        print(f"  {name:28s}" + "".join(f"{m[k] * 1e3:19.1f}" for k in MEASURES))
+    for name, m in med.items():
+        if name != "bare":
+            ratios = "".join(f"{m[k] / bare[k]:18.2f}x" for k in MEASURES)
+            print(f"  {'ratio ' + name + ' / bare':28s}{ratios}")
+    print("  target: <= 1.5x for drag and latency")
+    for name, v in results.items():
+        each = "  ".join(f"{k} " + "/".join(f"{d[k] * 1e3:.0f}" for d in v) for k in MEASURES)
+        print(f"  rounds, {name}: {each}")
+    print(f"  load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+
+
+def count(repos: list[Path], seconds: float = 5.0) -> None:
+    """What each page's server sends a tab during a drag (no browser)."""
+    for repo in repos:
+        child = Child("ours", repo)
+        try:
+            c = json.loads(" ".join(child.ask(f"count:{seconds}")[1:]))
+        finally:
+            child.close()
+        print(f"page_messages, ours ({repo.name}), {seconds:g} s of a drag: "
+              f"{c['windows']:.1f} frames/s, {c['messages']:.0f} messages/s, {c['kB']:.0f} kB/s, "
+              f"{c['per_window']} messages per frame (median)")  # fmt: skip
+        for kind, n in c["kinds"].items():
+            print(f"  {n:6.1f}/s  {kind}")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--moves", type=int, default=40)
+    ap.add_argument("--changes", type=int, default=30, help="probe moves per latency measure")
+    ap.add_argument(
+        "--repo", action="append", type=Path, help="the checkout whose page to measure (repeatable)"
+    )
+    ap.add_argument("--viewport", default="1280x800")
+    ap.add_argument("--dpr", type=float, default=0.5, help="the page's ?fixedDpr=")
+    ap.add_argument("--messages", action="store_true", help="count what a tab receives instead")
+    args = ap.parse_args()
+    repos = [p.resolve() for p in (args.repo or [Path.cwd()])]
+    if args.messages:
+        count(repos)
+        return 0
+    from playwright.sync_api import sync_playwright
+
+    from benchmarks._browser import CHROMIUM, CHROMIUM_ARGS
+
+    names = [f"ours ({p.name})" for p in repos]
+    w, h = (int(v) for v in args.viewport.split("x"))
+    children = {}
+    try:
+        for name, repo in zip(names, repos, strict=True):
+            children[name] = Child("ours", repo)
+        children["bare"] = Child("bare", HERE.parents[1])
+        results = {name: [] for name in children}
+        with tempfile.TemporaryDirectory(prefix="hg-page-cost-") as user_data, \
+                sync_playwright() as pw:  # fmt: skip
+            ctx = pw.chromium.launch_persistent_context(
+                user_data, executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True,
+                viewport={"width": w, "height": h},
+            )  # fmt: skip
+            for r in range(args.rounds):
+                order = list(children) if r % 2 == 0 else list(children)[::-1]
+                for name in order:
+                    results[name].append(measure(ctx, children[name], args, r))
+                    d = results[name][-1]
+                    print(f"round {r + 1} {name}: " + ", ".join(
+                        f"{k} {d[k] * 1e3:.0f} ms" for k in MEASURES), flush=True)  # fmt: skip
+            ctx.close()
+        report(results)
+    finally:
+        for c in children.values():
+            c.close()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
