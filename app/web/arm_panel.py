@@ -5,7 +5,8 @@ after an edit), the feed-forward internal model, a line with the arm's natural
 frequency, damping ratio and what 1 N does to it, and each parameter as a
 typed number (`ARM_FIELDS`, the cited ranges of scenes/arm.py widened by
 `PAGE_SPAN`). Callbacks only queue commands on the session
-(`app.realtime.autopilot.set_own_arm`); `sync(arm)` copies the world's arm back.
+(`app.realtime.autopilot.set_own_arm`); `show(arm)` shows the world's arm (the page
+calls it once per change, app/web/echo.py).
 """
 
 from __future__ import annotations
@@ -64,7 +65,6 @@ class ArmPanel:
     def __init__(self, page: Page) -> None:
         self.page = page
         gui = page.client.gui
-        self._synced = None  # the arm the controls show
         self.gui_preset = gui.add_dropdown(
             "Arm preset",
             ARM_PRESETS,
@@ -116,15 +116,8 @@ class ArmPanel:
         )
         self.page._clear_message()
 
-    def forget(self) -> None:
-        """The next `sync` shows the arm in use again (after an input was refused)."""
-        self._synced = None
-
-    def sync(self, arm) -> None:
-        """Show the world's arm (`ArmParams`) when it changed."""
-        if arm == self._synced:
-            return
-        self._synced = arm
+    def show(self, arm) -> None:
+        """Show the world's arm (`ArmParams`): preset, feed-forward, line, fields."""
         for name, h in self.gui_fields.items():
             h.set_value(float(getattr(arm, name)))
         preset = preset_of(arm) or CUSTOM_ARM

@@ -2,7 +2,8 @@
 
 One line node per setting of app/realtime/compare.py (one colour each) and a
 label under the workspace; the running trial's path grows every
-LIVE_PATH_PERIOD of wall time.
+LIVE_PATH_PERIOD of wall time. Paths are drawn with the points the eye can
+tell apart (`app.web.shapes.simplify`).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import math
 import numpy as np
 import viser
 
-from app.web.shapes import NONE, _lines, _polyline
+from app.web.shapes import NONE, add_lines, polyline, simplify
 
 LIVE_PATH_PERIOD = 0.2  # wall time between redraws of a Compare H path as it grows, s
 # Compare H: one colour per setting (no guidance, too slow, appropriately slow, too fast).
@@ -29,7 +30,7 @@ class CompareOverlay:
 
     def __init__(self, sc: viser.SceneApi) -> None:
         self.n_compare = {
-            name: _lines(sc, f"/ws/compare/{name}", NONE, color, 3.0, visible=False)
+            name: add_lines(sc, f"/ws/compare/{name}", NONE, color, 3.0, visible=False)
             for name, color in COMPARE_COLORS.items()
         }
         self.n_compare_label = sc.add_label(
@@ -63,7 +64,8 @@ class CompareOverlay:
             xy = paths.get(name)
             node.visible = xy is not None and len(xy) >= 2
             if node.visible:
-                node.points = _polyline(np.asarray(xy), 0.0009).astype(np.float32)
+                xy = np.asarray(xy)
+                node.points = polyline(xy[simplify(xy)], 0.0009).astype(np.float32)
         self.n_compare_label.visible = c is not None and c.current is not None
         if self.n_compare_label.visible:
             i = c.settings.index(c.current)

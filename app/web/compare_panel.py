@@ -15,8 +15,8 @@ from typing import TYPE_CHECKING
 from app.realtime import compare
 from app.realtime.autopilot import carry_arm, disengage, own_arm
 from app.realtime.world_view import build_world
+from app.web.compare_overlay import COMPARE_COLORS
 from app.web.plots import ComparePlot
-from app.web.workspace import COMPARE_COLORS
 from scenes.arm import preset_of
 
 if TYPE_CHECKING:
@@ -40,7 +40,6 @@ class ComparePanel:
         self.gui_status = gui.add_markdown(COMPARE_HINT)
         self.gui_table = gui.add_html("")
         self.plot = ComparePlot(gui, compare.SETTINGS, COMPARE_COLORS)
-        self._shown = None  # what the table shows: (serial, status, current, rows)
         self.gui_button.on_click(lambda e: self.start())
 
     def start(self) -> None:
@@ -68,12 +67,8 @@ class ComparePanel:
         page._do(go, "compare H: ")
         page._clear_message()
 
-    def draw_table(self, c) -> None:
-        """The Compare H table and status line (only when they change)."""
-        key = None if c is None else (c.serial, c.status, c.current, len(c.rows))
-        if key == self._shown:
-            return
-        self._shown = key
+    def show_table(self, c) -> None:
+        """The Compare H table and status line of comparison `c` (None: none yet)."""
         if c is None:  # a new world: nothing compared in it yet
             self.gui_table.content = ""
             self.gui_status.content = COMPARE_HINT
@@ -90,6 +85,11 @@ class ComparePanel:
         else:
             text = f"Stopped after {len(c.rows)} of {len(c.settings)} ({c.note})."
         self.gui_status.content = text
+
+
+def table_key(c) -> tuple | None:
+    """What of comparison `c` the table and status line show (they change with it)."""
+    return None if c is None else (c.serial, c.status, c.current, len(c.rows))
 
 
 def compare_table(c) -> str:

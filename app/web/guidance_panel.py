@@ -7,8 +7,8 @@ before the server starts (`serve --law SPEC`) is in every tab's menu with its
 parameters. A parameter name is one field whatever law declares it; the panel
 shows the fields of the law in use only, with that law's unit and range. Log
 sliders for K and H, and a line with the setting in use. Callbacks only queue
-`world.set_setting` on the session; `sync(setting)` copies the world's setting
-back (once per change).
+`world.set_setting` on the session; `show(setting)` shows the world's setting
+(the page calls it once per change, app/web/echo.py).
 """
 
 from __future__ import annotations
@@ -93,7 +93,7 @@ class GuidancePanel:
     def __init__(self, page: Page) -> None:
         self.page = page
         gui = page.client.gui
-        self.shown = None  # the Setting the controls show (None: show the next one)
+        self.shown = None  # the Setting the controls show (None: none yet)
         self.menu = controller_menu()  # label -> law name, as the table is now
         self.fields = parameter_fields()  # name -> (unit, low, high) over all laws
         self.gui_presets = gui.add_button_group("Preset", PRESETS)
@@ -114,18 +114,12 @@ class GuidancePanel:
         self.gui_presets.on_click(lambda e: self._on_preset(e.target.value))
         self.gui_controller.on_update(self._on_controller)
 
-    def forget(self) -> None:
-        """The next `sync` shows the setting in use again (after an input was refused)."""
-        self.shown = None
-
     def label_of(self, controller: str) -> str:
         """The menu entry of law `controller` (a law registered after this page: its name)."""
         return next((k for k, c in self.menu.items() if c == controller), controller)
 
-    def sync(self, s) -> bool:
-        """Show the world's `Setting` if it changed; returns whether it did."""
-        if s == self.shown:
-            return False
+    def show(self, s) -> None:
+        """Show the world's `Setting`: its law, the fields of its parameters, its line."""
         self.shown = s
         ranges = law_ranges(s.law)
         for name, h in self.gui_params.items():
@@ -146,7 +140,6 @@ class GuidancePanel:
                 h.visible = on
         self.gui_controller.value = self.label_of(s.controller)
         self.gui_setting.content = setting_line(s)
-        return True
 
     def _on_preset(self, name: str) -> None:
         if name not in PRESETS:

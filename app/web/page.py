@@ -4,8 +4,12 @@ Thin by design (viser's examples/02_gui): `Page` builds the whole page for one
 client, GUI handles are named `gui_*`, and every callback only queues a
 command on the tab's `Session` (set the hand target, change a setting, start
 a trial). Nothing here steps the world or touches its pymunk space.
-`Page.refresh(snapshot)` redraws from the latest session snapshot, 30-60
-times a second, inside `client.atomic()`.
+`Page.refresh(snapshot, wall)` redraws from the latest session snapshot,
+inside `client.atomic()`, whatever the caller's rate: the workspace at most
+30 times a second of `wall` time, the plots 10 (1 while nothing moves), the
+status line 4; and it sends only what changed (app/web/sending.py). The
+session's state is copied into the widgets through one echo guard
+(app/web/echo.py, `_sync_panel`).
 
 The page is the workspace (app/web/workspace.py: the paper's screen seen
 from above, with the forces, proxy and hand drawn) beside the panel; what it
@@ -24,6 +28,7 @@ hands everything else to one small object each:
     app/web/view_panel.py      View: trail, forces, magnified e, force sound
     app/web/plots.py           the live plots and the Compare H plot
     app/web/results_panel.py   Results: the table, Export CSV, Clear
+    app/web/echo.py            the one echo guard between the session and the widgets
 
 "Autopilot (virtual participant)" hands the grip to a virtual participant
 (app/realtime/autopilot.py) that also starts trial after trial, for a demonstration
@@ -38,7 +43,6 @@ app/web/tab_record.py, wired by app/web/server.py), which writes a new timestamp
 from __future__ import annotations
 
 import logging
-import math
 import time
 from collections.abc import Callable
 from concurrent.futures import Future
@@ -49,14 +53,16 @@ from app.realtime import compare
 from app.realtime.session import Session, Snapshot
 from app.realtime.world_view import WorldView
 from app.web.arm_panel import ArmPanel
-from app.web.compare_panel import ComparePanel
+from app.web.compare_panel import ComparePanel, table_key
 from app.web.drags import Drags
+from app.web.echo import EchoGuard
 from app.web.guidance_panel import GuidancePanel
 from app.web.messages import Messages
 from app.web.numbers import NumberField
 from app.web.plots import LivePlots
 from app.web.results import ResultsTable
 from app.web.results_panel import ResultsPanel
+from app.web.sending import Every
 from app.web.sound import Sounds
 from app.web.status_line import StatusLine
 from app.web.trial_panel import DEVICES, TASK_MENU, TrialPanel
@@ -68,6 +74,7 @@ __all__ = ["DEVICES", "E_GAINS", "TASK_MENU", "Page"]
 
 log = logging.getLogger(__name__)
 
+WORKSPACE_PERIOD = 1 / 30  # wall time between workspace draws, s (what the eye follows)
 PLOT_PERIOD = 0.1  # wall time between plot updates, s
 IDLE_PLOT_PERIOD = 1.0  # the same while nothing moves, s
 
@@ -79,10 +86,9 @@ class Page:
         self.client = client
         self.session = session
         self.results = ResultsTable()
-        self._world_key: int | None = None
+        self.echo = EchoGuard()  # what of the session the widgets show
         self._view: WorldView | None = None
-        self._last_plot = -math.inf
-        self._law_error_shown: str | None = None  # the world's law_error last shown
+        self._draw_due, self._plot_due = Every(WORKSPACE_PERIOD), Every(PLOT_PERIOD)
         self._closed = False
         self.on_record: Callable[[bool], None] | None = None  # the Record toggle (set by serve)
         self.on_input: Callable[[], None] | None = None  # called on any input (set by serve)
@@ -109,6 +115,11 @@ class Page:
         return field
 
     # ----------------------------------------------------------- panel
+
+    @property
+    def _world_key(self) -> int | None:
+        """The key of the world the page shows (None before the first refresh)."""
+        return self.echo.shown("world")
 
     def _build_panel(self) -> None:
         gui = self.client.gui
@@ -175,8 +186,7 @@ class Page:
             if isinstance(exc, LawError) and shown is not None:  # the world kept its law
                 message += f"; still on {shown.name} ({shown.law.label})"
             self.show_error(message)
-            self.guidance.forget()  # show the values in use again
-            self.arm_panel.forget()
+            self.echo.forget("setting", "arm")  # show the values in use again
 
     def _unexpected(self, control: str, value: object, choices) -> None:
         """A value no control of this page can send (a crafted client): say so in
@@ -184,8 +194,7 @@ class Page:
         shown = repr(value) if len(repr(value)) <= 40 else repr(value)[:40] + "..."
         log.warning("tab %s: unexpected %s value %s", self.client.client_id, control, shown)
         self.show_error(f"unexpected {control} {shown}; choose one of {', '.join(choices)}")
-        self._world_key = None  # the next refresh shows the task and device in use again
-        self.guidance.forget()
+        self.echo.forget("world", "setting")  # the next refresh shows the values in use
 
     def _on_world_choice(self, event) -> None:
         self.trial.on_world_choice(event)
@@ -236,45 +245,56 @@ class Page:
         self.messages.closed = True
 
     def refresh(self, snap: Snapshot, wall: float) -> None:
-        """Redraw from a snapshot (call 30-60 times a second, any thread)."""
+        """Redraw from a snapshot (call it 30-60 times a second, any thread); `wall`: the
+        wall time now, s (any clock that only goes forward)."""
         v: WorldView | None = snap.view
         if v is None or self._closed:
             return
         self._view = v
+        ws = self.workspace
         with self.client.atomic():
-            if v.key != self._world_key:
-                self.trial.show_world(v)
-                self.workspace.draw_geometry(v, self._world_key is None)
-                self._world_key = v.key
-                self.sounds.new_world()
-            ws = self.workspace
+            shown = self.echo.shown("world")
+            if self.echo.changed("world", v.key):
+                self._show_world(v, first=shown is None)
             ws.apply_camera()
             self._sync_panel(v)
             self.results_panel.collect(v)
-            forces, trail = self.gui_forces.value, self.gui_trail.value
-            ws.draw_state(snap, v, forces=forces, trail=trail, e_gain=self.view.e_gain(v))
+            if self._draw_due.due(wall):
+                ws.draw_state(snap, v, forces=self.gui_forces.value, trail=self.gui_trail.value,
+                              e_gain=self.view.e_gain(v))  # fmt: skip
             if ws.draw_compare(v.compare, wall) and v.compare is not None:
                 self.compare_panel.plot.draw(v.compare, v.compare.rate)
-            self.compare_panel.draw_table(v.compare)
             self.status.draw(snap, v, wall)
             ws.show_countdown(self.sounds.countdown(v.phase, v.trial_time, wall))
             if self.gui_sound.value:
                 self.sounds.force(snap.sample, self.guidance.shown, wall)
             for field in self.number_fields:
                 field.settle()  # typing that stopped a while ago counts as Enter
-            if wall - self._last_plot >= (IDLE_PLOT_PERIOD if ws.still else PLOT_PERIOD):
-                self._last_plot = wall
+            if self._plot_due.due(wall, IDLE_PLOT_PERIOD if ws.still else PLOT_PERIOD):
                 self.plots.draw(snap, self.guidance.shown)
         self.client.flush()  # send now, not at the next 1/60 s message window
 
+    def _show_world(self, v: WorldView, first: bool) -> None:
+        """A new world (or one to show again): its menus, geometry, a fresh countdown;
+        `first`: the server's initial camera already shows it."""
+        self.trial.show_world(v)
+        self.workspace.draw_geometry(v, first)
+        self.sounds.new_world()
+        self._draw_due.reset()  # draw its state now
+
     def _sync_panel(self, v: WorldView) -> None:
-        """Copy the session's state into the widgets (each panel guards its own echo)."""
-        if self.guidance.sync(v.setting):
+        """Copy the session's state into the widgets, each part once per change."""
+        echo = self.echo
+        if echo.changed("setting", v.setting):
+            self.guidance.show(v.setting)
             self.workspace.redraw()  # the proxy shown or not, ...
-        self.trial.sync_autopilot(v.autopilot)
-        self.arm_panel.sync(v.arm_params)
-        self.view.sync(v)
-        if v.law_error != self._law_error_shown:  # a law failed mid-run (or a new setting)
-            self._law_error_shown = v.law_error
-            if v.law_error:
-                self.show_law_error(v.law_error)
+        if echo.changed("autopilot", v.autopilot):
+            self.trial.show_autopilot(v.autopilot)
+        if echo.changed("arm", v.arm_params):
+            self.arm_panel.show(v.arm_params)
+        if echo.changed("joints", v.has_joints):
+            self.view.show_joints(v.has_joints)
+        if echo.changed("compare", table_key(v.compare)):
+            self.compare_panel.show_table(v.compare)
+        if echo.changed("law_error", v.law_error) and v.law_error:
+            self.show_law_error(v.law_error)  # a law failed mid-run

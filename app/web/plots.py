@@ -20,6 +20,7 @@ from app.realtime.session import Snapshot
 from scenes.sample import FIELDS
 
 PLOT_SECONDS = 4.0  # live plot window, s
+PLOT_POINTS = 200  # most points per plotted series (about the plot's width in pixels)
 
 # (title, series) of the force plot: Cartesian limit F, or joint-torque limit F_tau.
 PLOT_F = (
@@ -71,7 +72,6 @@ class LivePlots:
         if len(h) < 2:
             return
         keep = h[h[:, 0] >= h[-1, 0] - PLOT_SECONDS]
-        t = keep[:, 0]
         f = np.hypot(keep[:, FIELDS.index("fx")], keep[:, FIELDS.index("fy")])
         e = np.hypot(keep[:, FIELDS.index("ex")], keep[:, FIELDS.index("ey")]) * 1e3
         limit = s.law.limit if s is not None else None
@@ -82,6 +82,8 @@ class LivePlots:
         if joint:
             tau = np.abs(keep[:, [FIELDS.index("tau1"), FIELDS.index("tau2")]])
             f = np.nan_to_num(tau.max(axis=1))
+        t, f, e = peaks(keep[:, 0], f, e)
+        if joint:
             F = np.full(len(t), s.F_tau)
             FK = np.full(len(t), np.nan)  # no F/K bound on e under a torque limit
         else:
@@ -89,6 +91,17 @@ class LivePlots:
             FK = np.full(len(t), s.F / s.K * 1e3 if limit == "F" and s.K > 0 else np.nan)
         self.gui_plot_f.data = (t, f, F)
         self.gui_plot_e.data = (t, e, FK)
+
+
+def peaks(t: np.ndarray, *ys: np.ndarray, n: int = PLOT_POINTS) -> tuple[np.ndarray, ...]:
+    """At most n points of each series: the largest value of each run of k samples, at
+    the run's last time (the oldest len % k samples dropped). A plot as wide as the
+    panel shows the same peaks from far fewer bytes."""
+    k = -(-len(t) // n)  # samples per point
+    if k <= 1:
+        return (t, *ys)
+    cut = len(t) % k
+    return (t[cut:].reshape(-1, k)[:, -1], *(y[cut:].reshape(-1, k).max(axis=1) for y in ys))
 
 
 COMPARE_RANGE_MM = (-10.0, 3.0)  # the Compare H plot's y range: the last cm and the overshoot

@@ -1,9 +1,16 @@
 """The workspace's shapes: line-segment arrays (m), the nodes that show them, the view.
 
 Rings, the 1 cm grid, polylines and force arrows as (n, 2, 3) segment
-arrays (pure numpy); `_lines` and `_pad` add the two kinds of node the
+arrays (pure numpy); `add_lines` and `add_pad` add the two kinds of node the
 workspace is made of (app/web/workspace.py, app/web/compare_overlay.py);
 `workspace_frame` and `camera_height` say what the camera shows.
+
+Every segment costs the browser a little each frame (software WebGL draws
+each one as its own quad), so curves get no more segments than the eye can
+tell: a ring gets as many as keep its chords within `CHORD_TOL` of the
+circle, and `simplify` drops the points of a path that lie within
+`CHORD_TOL` of the path through the others. At the default zoom a pixel is
+about 0.3 mm: these are the same pictures.
 """
 
 from __future__ import annotations
@@ -15,10 +22,34 @@ import viser
 
 from app.realtime.world_view import WorldView
 
+__all__ = [
+    "ARROW_MAX",
+    "CAMERA_FOV",
+    "CHORD_TOL",
+    "FORCE_SCALE",
+    "MIN_ASPECT",
+    "NONE",
+    "add_lines",
+    "add_pad",
+    "arrow",
+    "camera_height",
+    "fading_trail",
+    "grid",
+    "grid_colors",
+    "look_down",
+    "polyline",
+    "ring",
+    "ring_segments",
+    "simplify",
+    "workspace_frame",
+]
+
 CAMERA_FOV = math.radians(30.0)  # vertical field of view, rad
 MIN_ASPECT = 0.8  # narrowest canvas (width / height) the initial view must fit
 FORCE_SCALE = 0.03  # arrow length per newton, m/N (the robot's 1 N: 3 cm)
 ARROW_MAX = 0.08  # longest arrow drawn (the hand's force is capped there), m
+CHORD_TOL = 5e-5  # farthest a drawn curve strays from the true one, m (~1/6 px)
+RING_SEGMENTS = (8, 48)  # fewest and most segments of a ring
 
 
 def workspace_frame(v: WorldView) -> tuple[tuple[float, float], float]:
@@ -40,7 +71,31 @@ def camera_height(extent: float) -> float:
     return extent / math.tan(CAMERA_FOV / 2)
 
 
-def _ring(centre, radius: float, z: float, n: int = 48) -> np.ndarray:
+def look_down(camera, centre, extent: float) -> bool:
+    """Aim a client's camera straight down at `centre`, showing +-extent (m) vertically;
+    False (nothing done) until the browser has sent its camera state."""
+    if camera._state.update_timestamp == 0.0:
+        return False
+    cx, cy = centre
+    camera.fov = CAMERA_FOV
+    camera.up_direction = (0.0, 1.0, 0.0)
+    camera.position = (cx, cy, camera_height(extent))  # moves look_at along
+    camera.look_at = (cx, cy, 0.0)
+    return True
+
+
+def ring_segments(radius: float, tol: float = CHORD_TOL) -> int:
+    """Segments of a ring of `radius` (m) whose chords stay within `tol` (m) of it."""
+    lo, hi = RING_SEGMENTS
+    if not radius > tol:
+        return lo
+    return max(lo, min(hi, math.ceil(math.pi / math.acos(1.0 - tol / radius))))
+
+
+def ring(centre, radius: float, z: float, n: int | None = None) -> np.ndarray:
+    """A circle of `radius` (m) around `centre` at height z as n segments (default:
+    `ring_segments(radius)`)."""
+    n = ring_segments(radius) if n is None else n
     a = np.linspace(0, 2 * np.pi, n + 1)
     pts = np.column_stack(
         (centre[0] + radius * np.cos(a), centre[1] + radius * np.sin(a), np.full(n + 1, z))
@@ -62,22 +117,69 @@ def _grid_lines(half: float) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate((vert, horiz)).astype(np.float32), major
 
 
-def _grid(half: float) -> np.ndarray:
+def grid(half: float) -> np.ndarray:
+    """The 1 cm grid over [-half, half] (m) as segments."""
     return _grid_lines(half)[0]
 
 
-def GRID_COLORS(half: float) -> np.ndarray:  # noqa: N802 (reads like the constant it is)
+def grid_colors(half: float) -> np.ndarray:
+    """The grid's colours: light grey, every 5th line darker."""
     major = _grid_lines(half)[1]
     c = np.where(major[:, None], 200, 235).astype(np.uint8)
     return np.repeat(np.repeat(c[:, None, :], 2, axis=1), 3, axis=2)
 
 
-def _polyline(xy: np.ndarray, z: float) -> np.ndarray:
+def polyline(xy: np.ndarray, z: float) -> np.ndarray:
+    """The path through points xy (n, 2) at height z as n - 1 segments."""
     pts = np.column_stack((xy, np.full(len(xy), z)))
     return np.stack((pts[:-1], pts[1:]), axis=1)
 
 
-def _arrow(start, vec, z: float) -> np.ndarray:
+def simplify(xy: np.ndarray, tol: float = CHORD_TOL, passes: int = 4) -> np.ndarray:
+    """Indices of the points of the path xy (n, 2) to draw: the ends, and every point
+    farther than `tol` (m) from the path through the others.
+
+    Each pass drops every other point that lies within tol / passes of the segment
+    joining its neighbours (never two neighbours at once); a dropped point then
+    stays within tol of the final path (the distance to a segment is convex)."""
+    keep = np.arange(len(xy))
+    t2 = (tol / passes) ** 2
+    for k in range(passes):
+        if len(keep) < 3:
+            break
+        p = xy[keep]
+        a, q, b = p[:-2], p[1:-1], p[2:]
+        ab, aq = b - a, q - a
+        length2 = np.einsum("ij,ij->i", ab, ab)
+        u = np.clip(np.einsum("ij,ij->i", aq, ab) / np.where(length2 > 0, length2, 1.0), 0, 1)
+        off = aq - u[:, None] * ab
+        near = np.einsum("ij,ij->i", off, off) < t2
+        near &= np.arange(len(near)) % 2 == k % 2
+        if near.any():
+            keep = keep[np.concatenate(([True], ~near, [True]))]
+    return keep
+
+
+def fading_trail(t: np.ndarray, xy: np.ndarray, seconds: float, still: float, new, old,
+                 z: float) -> tuple[np.ndarray, np.ndarray] | None:  # fmt: skip
+    """The path xy (n, 2) of the last `seconds` before t[-1] as segments at height z,
+    coloured from `new` (now) to `old` (`seconds` ago), simplified; None if it spans
+    less than `still` (m) in x and in y."""
+    if len(t) < 2:
+        return None
+    recent = t >= t[-1] - seconds
+    t, xy = t[recent], xy[recent]
+    if len(t) < 2 or max(np.ptp(xy[:, 0]), np.ptp(xy[:, 1])) <= still:
+        return None
+    kept = simplify(xy)
+    age = (t[-1] - t[kept]) / seconds  # 0 newest .. 1 oldest
+    a = np.clip(np.stack((age[:-1], age[1:]), axis=1), 0, 1)[..., None]
+    colors = (np.array(new) * (1 - a) + np.array(old) * a).astype(np.uint8)
+    return polyline(xy[kept], z).astype(np.float32), colors
+
+
+def arrow(start, vec, z: float) -> np.ndarray:
+    """A force arrow from `start` along `vec` (N): FORCE_SCALE m per N, at most ARROW_MAX."""
     n = math.hypot(*vec)
     k = FORCE_SCALE if n * FORCE_SCALE <= ARROW_MAX else ARROW_MAX / n
     return np.array(
@@ -89,15 +191,15 @@ def _arrow(start, vec, z: float) -> np.ndarray:
 NONE = np.zeros((1, 2, 3), np.float32)  # a line node's points before its first draw
 
 
-def _lines(sc: viser.SceneApi, name: str, points, color, width: float, **kw):
+def add_lines(sc: viser.SceneApi, name: str, points, color, width: float, **kw):
     """Line segments `width` px wide on screen."""
     return sc.add_line_segments(
         name, points, color, thickness=width, thickness_units="screen", **kw
     )
 
 
-def _pad(sc: viser.SceneApi, name: str, radius: float, color, opacity: float, z: float,
-         height=0.0002, **kw):  # fmt: skip
+def add_pad(sc: viser.SceneApi, name: str, radius: float, color, opacity: float, z: float,
+            height=0.0002, **kw):  # fmt: skip
     """A flat see-through disc that takes drags (casts and takes no shadow)."""
     return sc.add_cylinder(
         name,

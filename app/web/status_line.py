@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import math
-
 import viser
 
 from app.realtime.session import Snapshot
 from app.realtime.world_view import WorldView
+from app.web.sending import Every
 
 STATUS_PERIOD = 0.25  # wall time between status-line updates, s
 
@@ -34,9 +33,10 @@ class StatusLine:
 
     def __init__(self, gui: viser.GuiApi) -> None:
         self.gui_status = gui.add_markdown("starting...")
-        self._last = -math.inf  # wall time of the last update, s
+        self._due = Every(STATUS_PERIOD)
 
     def draw(self, snap: Snapshot, v: WorldView, wall: float) -> None:
-        if wall - self._last >= STATUS_PERIOD:
-            self._last = wall
+        """The line for this snapshot, if STATUS_PERIOD of `wall` time (s) has passed
+        (viser sends it only if the text changed)."""
+        if self._due.due(wall):
             self.gui_status.content = status_text(snap, v)

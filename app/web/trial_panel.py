@@ -49,7 +49,6 @@ class TrialPanel:
             ".rrd in the recordings folder (serve --recordings DIR)",
         )
         self.gui_recording = gui.add_markdown("", visible=False)
-        self._synced_autopilot = False  # the autopilot value last copied from the session
 
     def connect(self) -> None:
         """Wire the callbacks (after the page has all its panels)."""
@@ -69,10 +68,8 @@ class TrialPanel:
         self.gui_task.value = {k: n for n, k in TASK_MENU.items()}[v.task]
         self.gui_device.value = {k: n for n, k in DEVICES.items()}[v.device]
 
-    def sync_autopilot(self, on: bool) -> None:
-        if on != self._synced_autopilot:
-            self._synced_autopilot = on
-            self.gui_autopilot.value = on
+    def show_autopilot(self, on: bool) -> None:
+        self.gui_autopilot.value = on
 
     def show_recording(self, text: str) -> None:
         self.gui_recording.content = text

@@ -41,6 +41,6 @@ class ViewPanel:
         """The magnification of e drawn: 1 on a device with joints."""
         return 1.0 if v.has_joints else E_GAINS[self.gui_e_gain.value]
 
-    def sync(self, v: WorldView) -> None:
-        if self.gui_e_gain.visible == v.has_joints:  # the magnified e: the point tool only
-            self.gui_e_gain.visible = not v.has_joints
+    def show_joints(self, has_joints: bool) -> None:
+        """The magnified e is for the point tool only."""
+        self.gui_e_gain.visible = not has_joints

@@ -17,8 +17,15 @@ Compare H (app/realtime/compare.py), one colour per setting.
 The shapes are made in app/web/shapes.py, the Compare H paths drawn by
 app/web/compare_overlay.py. `Workspace` owns the nodes of one client's scene
 and only draws: the page (app/web/page.py) registers the drag callbacks on
-`n_grab`, `n_floor` and `n_pd_grab` and calls `draw_geometry` on a new world, `draw_state` on every
-refresh, both inside `client.atomic()`.
+`n_grab`, `n_floor` and `n_pd_grab` and calls `draw_geometry` on a new world,
+`draw_state` about 30 times a second, both inside `client.atomic()`.
+
+Light for the browser (software WebGL draws every pixel of every node each
+frame): nodes are made once, then updated; a change below `SEND_TOL` is not
+sent (app/web/sending.py), a hidden node is not moved; no shadows (none to
+see from straight above; their passes were a third of a frame); the floor
+that takes the drags is a wireframe (fully transparent either way, without
+filling the canvas); curves have no more segments than the eye can tell.
 """
 
 from __future__ import annotations
@@ -31,20 +38,24 @@ import viser
 from app.realtime.session import Snapshot
 from app.realtime.world_view import WorldView
 from app.web.compare_overlay import COMPARE_COLORS, CompareOverlay
+from app.web.sending import Sent
 from app.web.shapes import (
     ARROW_MAX,
     CAMERA_FOV,
     FORCE_SCALE,
-    GRID_COLORS,
     MIN_ASPECT,
     NONE,
-    _arrow,
-    _grid,
-    _lines,
-    _pad,
-    _polyline,
-    _ring,
+    add_lines,
+    add_pad,
+    arrow,
     camera_height,
+    fading_trail,
+    grid,
+    grid_colors,
+    look_down,
+    polyline,
+    ring,
+    simplify,
     workspace_frame,
 )
 from scenes.sample import FIELDS
@@ -82,10 +93,12 @@ class Workspace:
     def __init__(self, client: viser.ClientHandle) -> None:
         self.client = client
         self.still = False  # nothing moved at the last draw_state
+        self.sent = Sent()  # what the moving parts were last sent
         self._last_drawn: tuple | None = None
         self._camera_pending = None
         sc = client.scene
         sc.configure_environment_map(None)
+        sc.configure_default_lights(True, cast_shadow=False)
         sc.set_up_direction("+z")
         self._add_geometry(sc)
         self._add_moving_parts(sc)
@@ -95,41 +108,44 @@ class Workspace:
     def _add_geometry(self, sc: viser.SceneApi) -> None:
         """The static parts: the grid, the centre, targets and curve."""
         # Scale: 1 cm grid lines, every 5th darker (plain lines: cheap in software WebGL).
-        self.grid = _lines(sc, "/ws/grid", _grid(0.3), GRID_COLORS(0.3), 1.0)
-        self.n_centre = _lines(sc, "/ws/centre", _ring((0, 0), 0.0025, 0.0), DARK, 1.5)
-        self.n_targets = _lines(sc, "/ws/targets", _ring((0, 0), 0.0025, 0.0), DARK, 1.5)
-        self.n_curve = _lines(sc, "/ws/curve", _ring((0, 0), 0.01, 0.0), RED, 1.5)
+        self.grid = add_lines(sc, "/ws/grid", grid(0.3), grid_colors(0.3), 1.0)
+        # The centre, the targets and their tolerance rings: one node (one draw).
+        self.n_targets = add_lines(sc, "/ws/targets", ring((0, 0), 0.0025, 0.0), DARK, 1.5)
+        self.n_curve = add_lines(sc, "/ws/curve", ring((0, 0), 0.01, 0.0), RED, 1.5)
 
     def _add_moving_parts(self, sc: viser.SceneApi) -> None:
         """The trail, p_d, the proxy, the links, the tool, the hand, pointer and arm."""
-        self.n_trail = _lines(sc, "/ws/trail", NONE, BLUE, 3.0)
+        self.n_trail = add_lines(sc, "/ws/trail", NONE, BLUE, 3.0)
         self.n_pd = sc.add_cylinder(
             "/ws/p_d", radius=0.0025, height=0.0005, color=RED, position=(0, 0, 0.001)
         )
-        self.n_coupling = _lines(sc, "/ws/coupling", NONE, PURPLE, 2.0)
-        self.n_proxy = _lines(sc, "/ws/p_s", _ring((0, 0), 0.0015, 0.0), PURPLE, 2.0)
+        self.n_coupling = add_lines(sc, "/ws/coupling", NONE, PURPLE, 2.0)
+        self.n_proxy = add_lines(sc, "/ws/p_s", ring((0, 0), 0.0015, 0.0), PURPLE, 2.0)
         self.n_links = sc.add_line_segments("/ws/links", NONE, GREY, thickness=0.006, visible=False)
         self.n_tool = sc.add_cylinder(
             "/ws/tool", radius=0.002, height=0.0005, color=BLUE, position=(0, 0, Z_TOOL)
         )
-        self.n_grab = _pad(sc, "/ws/tool_grab", GRAB_RADIUS, BLUE, 0.12, 0.0015)
-        self.n_hand = _lines(sc, "/ws/hand", _ring((0, 0), HAND_RADIUS, 0.0, 24), DARK, 3.0)
+        self.n_grab = add_pad(sc, "/ws/tool_grab", GRAB_RADIUS, BLUE, 0.12, 0.0015)
+        self.n_hand = add_lines(sc, "/ws/hand", ring((0, 0), HAND_RADIUS, 0.0), DARK, 3.0)
         self.n_hand.visible = False
-        self.n_grip = _lines(sc, "/ws/grip", NONE, GREY, 1.0, visible=False)
         a = POINTER_ARM
         cross = np.array([[[-a, 0, 0], [a, 0, 0]], [[0, -a, 0], [0, a, 0]]], np.float32)
-        self.n_pointer = _lines(sc, "/ws/pointer", cross, BLACK, 3.0, visible=False)
-        self.n_arm = _lines(sc, "/ws/arm", NONE, DARK, 1.0, visible=False)
+        self.n_pointer = add_lines(sc, "/ws/pointer", cross, BLACK, 3.0, visible=False)
+        # The arm's line (pointer -> hand) and the grip's (hand -> tool): one node.
+        arm_colors = np.array([[DARK, DARK], [GREY, GREY]], np.uint8)
+        self.n_arm = add_lines(sc, "/ws/arm", np.zeros((2, 2, 3), np.float32), arm_colors, 1.0,
+                               visible=False)  # fmt: skip
         self.n_e_gain = sc.add_label("/ws/e_gain", "", anchor="top-left", visible=False)
 
     def _add_forces_and_labels(self, sc: viser.SceneApi) -> None:
         """The force arrows, the saturation and countdown labels, the drag pads."""
-        arrow = {"shaft_radius": 0.0012, "head_radius": 0.0035, "head_length": 0.007}
-        self.n_f = sc.add_arrows("/ws/f", np.zeros((1, 2, 3)) + 1e-4, ORANGE, **arrow)
-        self.n_h = sc.add_arrows("/ws/h", np.zeros((1, 2, 3)) + 1e-4, GREEN, **arrow)
-        self.n_sat = sc.add_label(
-            "/ws/saturated", "|f| = F (saturated)", anchor="bottom-center", visible=False
-        )
+        style = {"shaft_radius": 0.0012, "head_radius": 0.0035, "head_length": 0.007}
+        # f and h: one node of up to two arrows (one draw and one message, not two).
+        self.n_forces = sc.add_arrows("/ws/forces", np.zeros((1, 2, 3)) + 1e-4, ORANGE, **style)
+        # Above the tool, moving with it (a child node: no message of its own).
+        self.n_sat = sc.add_label("/ws/tool/saturated", "|f| = F (saturated)",
+                                  position=(0.0, 0.01, 0.004 - Z_TOOL), anchor="bottom-center",
+                                  visible=False)  # fmt: skip
         self.n_countdown = sc.add_label(
             "/ws/countdown",
             "",
@@ -138,17 +154,21 @@ class Workspace:
             anchor="center-center",
         )
         # Free play: a ring around the tool's grab area.
-        self.n_pd_grab = _pad(sc, "/ws/p_d_grab", TARGET_GRAB_RADIUS, RED, 0.08, 0.0008,
-                              visible=False)  # fmt: skip
+        self.n_pd_grab = add_pad(sc, "/ws/p_d_grab", TARGET_GRAB_RADIUS, RED, 0.08, 0.0008,
+                                 visible=False)  # fmt: skip
         # Under everything: a transparent floor that takes left-drags on empty
         # space, so they do not orbit the camera off the top-down view (wheel
         # zooms, right-drag pans, "Reset View" returns). A press near the tool
-        # grabs it, as on the tool.
-        self.n_floor = _pad(sc, "/ws/floor", 2.0, (255, 255, 255), 0.0, -0.003, height=0.0001)
+        # grabs it, as on the tool. A wireframe takes the same drags (the
+        # browser hit-tests its faces) and costs a few lines, not a canvas; a
+        # triangle (3 segments, circumradius 4 m) has the fewest of them.
+        self.n_floor = add_pad(sc, "/ws/floor", 4.0, (255, 255, 255), 0.0, -0.003,
+                               height=0.0001, wireframe=True, radial_segments=3)  # fmt: skip
 
     def redraw(self) -> None:
         """Draw the state at the next `draw_state` even if nothing moved."""
         self._last_drawn = None
+        self.sent.forget()
 
     def show_countdown(self, text: str) -> None:
         self.n_countdown.text = text
@@ -156,19 +176,18 @@ class Workspace:
 
     def draw_geometry(self, v: WorldView, first: bool) -> None:
         """Static parts: circles, curve, grid, camera. On every new world."""
-        self._last_drawn = None
         z = 0.0
-        self.n_centre.points = _ring(v.centre, max(v.target_diameter / 2, 0.002), z)
-        self.n_centre.visible = v.task == "positioning"
-        if v.task == "positioning" and v.targets:
-            rings = [_ring(t, v.target_diameter / 2, z) for t in v.targets]
-            rings += [_ring(t, v.tolerance, z, 24) for t in v.targets]
+        self.redraw()
+        rings = []
+        if v.task == "positioning":
+            rings = [ring(v.centre, max(v.target_diameter / 2, 0.002), z)]
+            rings += [ring(t, v.target_diameter / 2, z) for t in v.targets]
+            rings += [ring(t, v.tolerance, z) for t in v.targets]
             self.n_targets.points = np.concatenate(rings)
-            self.n_targets.visible = True
-        else:
-            self.n_targets.visible = False
+        self.n_targets.visible = bool(rings)
         if v.curve is not None:
-            self.n_curve.points = _polyline(np.asarray(v.curve), -0.0005)
+            curve = np.asarray(v.curve)
+            self.n_curve.points = polyline(curve[simplify(curve)], -0.0005)
             self.n_curve.visible = True
         else:
             self.n_curve.visible = False
@@ -177,8 +196,8 @@ class Workspace:
         self.n_links.visible = bool(v.segments)
         (cx, cy), extent = workspace_frame(v)
         half = math.ceil(2 * extent / 0.05) * 0.05
-        self.grid.points = _grid(half)
-        self.grid.colors = GRID_COLORS(half)
+        self.grid.points = grid(half)
+        self.grid.colors = grid_colors(half)
         self.grid.position = (round(cx / 0.05) * 0.05, round(cy / 0.05) * 0.05, -0.002)
         self.n_countdown.position = (cx, cy + extent - 0.015, 0.01)
         self.compare.place(cx, cy, extent)
@@ -192,17 +211,9 @@ class Workspace:
 
     def apply_camera(self) -> None:
         """Look straight down on the workspace (once the client has sent its camera)."""
-        if self._camera_pending is None:
-            return
-        (cx, cy), extent = self._camera_pending
-        cam = self.client.camera
-        if cam._state.update_timestamp == 0.0:
-            return  # no camera state from the browser yet: try again next frame
-        cam.fov = CAMERA_FOV
-        cam.up_direction = (0.0, 1.0, 0.0)
-        cam.position = (cx, cy, camera_height(extent))  # moves look_at along
-        cam.look_at = (cx, cy, 0.0)
-        self._camera_pending = None
+        pending = self._camera_pending
+        if pending is not None and look_down(self.client.camera, *pending):
+            self._camera_pending = None
 
     def draw_state(
         self, snap: Snapshot, v: WorldView, forces: bool, trail: bool, e_gain: float = 1.0
@@ -210,7 +221,8 @@ class Workspace:
         """The moving parts; `forces`: show forces, proxy, pointer and hand; `trail`: the
         trail; `e_gain`: the proxy drawn at p + e_gain e (1: where it is).
 
-        Sets `still` when nothing moved since the last call (nothing is sent then).
+        Sets `still` when nothing moved since the last call (nothing is sent then);
+        otherwise sends only the nodes that moved by more than `SEND_TOL`.
         """
         s = snap.sample
         if s is None:
@@ -227,60 +239,71 @@ class Workspace:
         if self.still:
             return  # nothing moved: no messages (an idle tab costs next to nothing)
         self._last_drawn = drawn
-        self.n_tool.position = (s.px, s.py, Z_TOOL)
-        self.n_grab.position = (s.px, s.py, 0.0015)
-        self.n_pd.position = (s.pdx, s.pdy, 0.001)
-        self.n_pd_grab.position = (s.pdx, s.pdy, 0.0008)
-        self.n_pd_grab.visible = v.task == "free"
-        qx, qy = s.px + e_gain * s.ex, s.py + e_gain * s.ey  # p_s when e_gain = 1
-        self.n_proxy.position = (qx, qy, Z_PROXY)
-        self.n_proxy.visible = forces and v.setting.controller != "none"
-        self.n_coupling.points = np.array([[[s.px, s.py, Z_PROXY], [qx, qy, Z_PROXY]]], np.float32)
-        self.n_coupling.visible = self.n_proxy.visible
-        self.n_e_gain.visible = self.n_proxy.visible and e_gain != 1.0
-        if self.n_e_gain.visible:
-            self.n_e_gain.text = f"e x{e_gain:g}"
-            self.n_e_gain.position = (qx + 0.002, qy - 0.002, Z_PROXY)
-        fmag, hmag = math.hypot(s.fx, s.fy), math.hypot(s.hx, s.hy)
-        self.n_f.visible = forces and fmag * FORCE_SCALE > ARROW_MIN
-        if self.n_f.visible:
-            self.n_f.points = _arrow(s.p, s.f, 0.003)
-            self.n_f.colors = np.array([RED if s.saturated else ORANGE], np.uint8)
-        self.n_h.visible = forces and hmag * FORCE_SCALE > ARROW_MIN
-        if self.n_h.visible:
-            self.n_h.points = _arrow(s.p, s.h, 0.0032)
-        self.n_sat.visible = bool(s.saturated) and forces
-        self.n_sat.position = (s.px, s.py + 0.01, 0.004)
-        grip = bool(hs.gripping) and forces
-        self.n_hand.visible = self.n_grip.visible = grip
-        self.n_pointer.visible = self.n_arm.visible = grip
-        if grip:
-            self.n_hand.position = (hs.x, hs.y, Z_HAND)
-            self.n_pointer.position = (hs.ux, hs.uy, Z_POINTER)
-            z = Z_LINES
-            self.n_grip.points = np.array([[[hs.x, hs.y, z], [s.px, s.py, z]]], np.float32)
-            self.n_arm.points = np.array([[[hs.ux, hs.uy, z], [hs.x, hs.y, z]]], np.float32)
+        self._draw_tool(s, v, forces, e_gain)
+        self._draw_forces(s, forces)
+        self._draw_hand(s, hs, forces)
         if v.segments:
             seg = np.array([[[a[0], a[1], 0.0], [b[0], b[1], 0.0]] for a, b in v.segments])
-            self.n_links.points = seg.astype(np.float32)
+            self.sent.set(self.n_links, "points", seg.astype(np.float32))
         self._draw_trail(snap, trail)
 
+    def _draw_tool(self, s, v: WorldView, forces: bool, e_gain: float) -> None:
+        """The tool, the desired position, the proxy and the coupling."""
+        put = self.sent.set
+        put(self.n_tool, "position", (s.px, s.py, Z_TOOL))
+        put(self.n_grab, "position", (s.px, s.py, 0.0015))
+        put(self.n_pd, "position", (s.pdx, s.pdy, 0.001))
+        self.n_pd_grab.visible = v.task == "free"
+        if self.n_pd_grab.visible:
+            put(self.n_pd_grab, "position", (s.pdx, s.pdy, 0.0008))
+        qx, qy = s.px + e_gain * s.ex, s.py + e_gain * s.ey  # p_s when e_gain = 1
+        shown = forces and v.setting.controller != "none"
+        self.n_proxy.visible = self.n_coupling.visible = shown
+        self.n_e_gain.visible = shown and e_gain != 1.0
+        if shown:
+            put(self.n_proxy, "position", (qx, qy, Z_PROXY))
+            line = np.array([[[s.px, s.py, Z_PROXY], [qx, qy, Z_PROXY]]], np.float32)
+            put(self.n_coupling, "points", line)
+        if self.n_e_gain.visible:
+            self.n_e_gain.text = f"e x{e_gain:g}"
+            put(self.n_e_gain, "position", (qx + 0.002, qy - 0.002, Z_PROXY))
+
+    def _draw_forces(self, s, forces: bool) -> None:
+        """The arrows of f (orange, red when saturated) and h (green), the saturation label."""
+        arrows, colors = [], []
+        if forces and math.hypot(s.fx, s.fy) * FORCE_SCALE > ARROW_MIN:
+            arrows.append(arrow(s.p, s.f, 0.003))
+            colors.append(RED if s.saturated else ORANGE)
+        if forces and math.hypot(s.hx, s.hy) * FORCE_SCALE > ARROW_MIN:
+            arrows.append(arrow(s.p, s.h, 0.0032))
+            colors.append(GREEN)
+        self.n_forces.visible = bool(arrows)
+        if arrows:
+            self.sent.set(self.n_forces, "points", np.concatenate(arrows))
+            self.sent.set(self.n_forces, "colors", np.array(colors, np.uint8), tol=0.0)
+        self.n_sat.visible = bool(s.saturated) and forces
+
+    def _draw_hand(self, s, hs, forces: bool) -> None:
+        """The hand, the pointer, the arm's and the grip's lines (while gripping)."""
+        grip = bool(hs.gripping) and forces
+        self.n_hand.visible = self.n_pointer.visible = self.n_arm.visible = grip
+        if grip:
+            put, z = self.sent.set, Z_LINES
+            put(self.n_hand, "position", (hs.x, hs.y, Z_HAND))
+            put(self.n_pointer, "position", (hs.ux, hs.uy, Z_POINTER))
+            pointer, hand, tool = (hs.ux, hs.uy, z), (hs.x, hs.y, z), (s.px, s.py, z)
+            put(self.n_arm, "points", np.array([[pointer, hand], [hand, tool]], np.float32))
+
     def _draw_trail(self, snap: Snapshot, trail: bool) -> None:
+        """The tool's last TRAIL_SECONDS, fading (nothing while it rests)."""
         h = snap.history
-        ix, iy = FIELDS.index("px"), FIELDS.index("py")
-        keep = h[h[:, 0] >= h[-1, 0] - TRAIL_SECONDS] if len(h) else h
-        moving = len(keep) >= 2 and (
-            np.ptp(keep[:, ix]) > TRAIL_STILL or np.ptp(keep[:, iy]) > TRAIL_STILL
-        )
-        self.n_trail.visible = bool(trail and moving)
-        if not self.n_trail.visible:
-            return  # a tool at rest has no trail to draw (and costs no messages)
-        pts = _polyline(keep[:, (ix, iy)], 0.0008).astype(np.float32)
-        age = (keep[-1, 0] - keep[:, 0]) / TRAIL_SECONDS  # 0 newest .. 1 oldest
-        a = np.clip(np.stack((age[:-1], age[1:]), axis=1), 0, 1)[..., None]
-        colors = (np.array(BLUE) * (1 - a) + np.array(TRAIL_OLD) * a).astype(np.uint8)
-        self.n_trail.points = pts
-        self.n_trail.colors = colors
+        xy = h[:, [FIELDS.index("px"), FIELDS.index("py")]]
+        drawn = trail and fading_trail(h[:, 0], xy, TRAIL_SECONDS, TRAIL_STILL, BLUE, TRAIL_OLD,
+                                       0.0008)  # fmt: skip
+        self.n_trail.visible = bool(drawn)
+        if drawn:
+            self.sent.set(self.n_trail, "points", drawn[0])
+            self.sent.set(self.n_trail, "colors", drawn[1], tol=0.0)
 
     def draw_compare(self, c, wall: float = 0.0) -> bool:
         """The paths of a comparison (app/web/compare_overlay.py); True if redrawn."""

@@ -1,0 +1,78 @@
+"""Sending a page only what changed, only as often as a person can see it.
+
+`Sent` stands between the workspace and its viser nodes: it remembers the
+value last sent to each node's attribute and skips a set that is within
+`SEND_TOL` of it (viser itself only skips exact repeats, and a tool at rest
+still moves by micrometres). `Every` lets something through at most once
+per period of the wall time the caller passes in (the page's `refresh(...,
+wall)`), so the rates hold whatever the caller's own rate; a tenth of the
+period is slack for a caller's jitter.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+SEND_TOL = 1e-5  # a change smaller than this is not sent, m (~1/30 px at the default zoom)
+SLACK = 0.1  # `Every` lets a call this fraction of a period early through
+
+
+class Sent:
+    """The values last sent to the attributes of some viser nodes.
+
+    `set(node, attr, value)` does `node.attr = value` unless every number of
+    value is within `tol` of the last one sent (same shape); counts what it
+    sent and skipped (`sent`, `skipped`)."""
+
+    def __init__(self, tol: float = SEND_TOL) -> None:
+        self.tol = tol
+        self._last: dict[tuple[str, str], np.ndarray] = {}
+        self.sent = 0
+        self.skipped = 0
+
+    def same(self, node, attr: str, value, tol: float | None = None) -> bool:
+        """Whether `value` is within tol (default: self.tol) of the last one sent."""
+        old = self._last.get((node.name, attr))
+        if old is None:
+            return False
+        new = np.asarray(value)
+        if old.shape != new.shape:
+            return False
+        tol = self.tol if tol is None else tol
+        return new.size == 0 or float(np.max(np.abs(new - old))) <= tol
+
+    def set(self, node, attr: str, value, tol: float | None = None) -> bool:
+        """Send node.attr = value if it changed by more than tol; True if sent."""
+        if self.same(node, attr, value, tol):
+            self.skipped += 1
+            return False
+        self._last[(node.name, attr)] = np.array(value, dtype=float)
+        setattr(node, attr, value)
+        self.sent += 1
+        return True
+
+    def forget(self) -> None:
+        """Send every attribute at its next `set` (e.g. after the nodes were redrawn)."""
+        self._last.clear()
+
+
+class Every:
+    """`due(wall)` is True at most once every `period` s of wall time."""
+
+    def __init__(self, period: float) -> None:
+        self.period = period
+        self.last = -math.inf  # wall time it was last due, s
+
+    def due(self, wall: float, period: float | None = None) -> bool:
+        """True (and restart) if `period` (default: self.period) has passed since last."""
+        p = self.period if period is None else period
+        if wall - self.last < p * (1.0 - SLACK):
+            return False
+        self.last = wall
+        return True
+
+    def reset(self) -> None:
+        """Due at the next call."""
+        self.last = -math.inf

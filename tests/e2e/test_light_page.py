@@ -1,0 +1,59 @@
+"""The light page end to end: what it saves the browser keeps what it does.
+
+The floor that takes drags on empty space is drawn as a wireframe and no light
+casts a shadow (app/web/workspace.py): a press beside the tool still grabs it,
+one far from it still leaves the top-down view alone.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from tests.support.browser import drag, open_tab, view, wait_for, world_xy
+
+pytestmark = pytest.mark.browser
+
+_SCENE = """() => {
+  const m = window.__viserMutable;
+  const floor = [];
+  m.nodeRefFromName['/ws/floor'].traverse(o => { if (o.isMesh) floor.push(o.material.wireframe); });
+  const shadows = [];
+  m.scene.traverse(o => { if (o.isLight) shadows.push(o.castShadow); });
+  return {floor, shadows};
+}"""
+
+
+def _camera(tab) -> np.ndarray:
+    cam = tab.client.camera
+    return np.concatenate((cam.position, cam.wxyz))
+
+
+def test_the_floor_takes_drags_beside_the_tool_and_keeps_the_view(browser, demo):
+    page, tab = open_tab(browser, demo)
+    seen = page.evaluate(_SCENE)
+    assert seen["floor"] and all(seen["floor"])  # drawn as a wireframe
+    assert seen["shadows"] and not any(seen["shadows"])  # no shadow passes
+    s = tab.session.snapshot().sample
+    samples = []
+    tab.session.add_listener(samples.extend)
+
+    # 2 cm right of the tool: outside its grab pad (1.2 cm), on the floor (3 cm).
+    start = world_xy(page, s.px + 0.02, s.py, 0.0)
+    drag(page, start, world_xy(page, s.px + 0.02, s.py + 0.04, 0.0), steps=15, hold=0.3)
+    wait_for(lambda: not view(tab).hand.gripping, 5, "the release")
+    assert max(abs(x.hy) for x in samples) > 0.1, "a press beside the tool grabbed it"
+    assert max(x.py for x in samples) > s.py + 0.02  # and the drag moved it
+
+    # Far from the tool: nothing to grab, and the camera does not orbit.
+    time.sleep(0.3)
+    before, n = _camera(tab), len(samples)
+    s = tab.session.snapshot().sample
+    far = world_xy(page, s.px - 0.09, s.py - 0.06, 0.0)
+    drag(page, far, (far[0] + 80, far[1] - 60), steps=15)
+    time.sleep(0.5)
+    assert all(x.hx == 0.0 and x.hy == 0.0 for x in samples[n:])  # nothing grabbed
+    assert np.allclose(_camera(tab), before, atol=1e-6), "the view stayed top-down"
+    assert tab.session.stats.error is None
