@@ -90,8 +90,10 @@ def run(workers: int, n: int, seconds: float, repo: str = ROOT) -> dict:
         time.sleep(n * 0.05 + DRAG_AFTER + 1.0)  # one second into the drags
         marks["a"], marks["cpu_a"], marks["t_a"] = stats(url, 1), cpu_seconds(proc.pid), \
             time.perf_counter()  # fmt: skip
+        marks["client_a"] = time.process_time()
         time.sleep(seconds)
         marks["t_b"], marks["cpu_b"] = time.perf_counter(), cpu_seconds(proc.pid)
+        marks["client_b"] = time.process_time()
         marks["b"] = stats(url, seconds)
 
     th = threading.Thread(target=measure, daemon=True)
@@ -122,6 +124,7 @@ def run(workers: int, n: int, seconds: float, repo: str = ROOT) -> dict:
         "lag_p99_max_ms": 1e3 * max(p99) if p99 else float("nan"),
         "stalls": stalls,
         "cpu": (marks["cpu_b"] - marks["cpu_a"]) / wall,
+        "client_cpu": (marks["client_b"] - marks["client_a"]) / wall,
         "kb_s": sum(t.bytes for t in tabs) / max(n, 1) / span / 1e3,
         "msgs_per_frame": sum(t.messages for t in tabs) / max(1, sum(t.frames for t in tabs)),
         "frames_s": sum(t.frames for t in tabs) / max(n, 1) / span,
@@ -148,7 +151,7 @@ def main() -> int:
                 f"  --workers {workers}, {n:3d} tabs ({r['sessions']} sessions on "
                 f"{r['workers_used']} workers): min RTF {r['rtf_min']:.4f}, max lag p99 "
                 f"{r['lag_p99_max_ms']:.1f} ms, stalls {r['stalls']}, server CPU "
-                f"{100 * r['cpu']:.0f} % of a core; per tab {r['frames_s']:.0f} frames/s, "
+                f"{100 * r['cpu']:.0f} % of a core (the tabs: {100 * r['client_cpu']:.0f} %); per tab {r['frames_s']:.0f} frames/s, "
                 f"{r['msgs_per_frame']:.1f} messages/frame, {r['kb_s']:.0f} kB/s"
                 f" -> {'real time' if r['ok'] else 'NOT real time'}"
                 f"{', lag p99 <= 20 ms' if r['target'] else ''}"

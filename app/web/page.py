@@ -261,7 +261,7 @@ class Page:
             self.results_panel.collect(v)
             if self._draw_due.due(wall):
                 ws.draw_state(snap, v, forces=self.gui_forces.value, trail=self.gui_trail.value,
-                              e_gain=self.view.e_gain(v))  # fmt: skip
+                              e_gain=self.view.e_gain(v), wall=wall)  # fmt: skip
             if ws.draw_compare(v.compare, wall) and v.compare is not None:
                 self.compare_panel.plot.draw(v.compare, v.compare.rate)
             self.status.draw(snap, v, wall)

@@ -38,7 +38,7 @@ import viser
 from app.realtime.session import Snapshot
 from app.realtime.world_view import WorldView
 from app.web.compare_overlay import COMPARE_COLORS, CompareOverlay
-from app.web.sending import Sent
+from app.web.sending import Every, Sent
 from app.web.shapes import (
     ARROW_MAX,
     CAMERA_FOV,
@@ -75,6 +75,7 @@ GRAB_RADIUS = 0.012  # grab area around the tool dot, m (the 4 mm dot is too sma
 TARGET_GRAB_RADIUS = 0.025  # free play: the red ring outside the tool's grab area, m
 ARROW_MIN = 0.004  # shorter arrows are not drawn (their head would dwarf them), m
 TRAIL_SECONDS = 2.0  # fading trail length, s
+TRAIL_PERIOD = 1 / 15  # wall time between trail redraws, s (its head lags the tool by less)
 TRAIL_STILL = 2e-4  # a trail spanning less than this is not drawn, m
 BLUE, RED, ORANGE, GREEN = (30, 90, 255), (230, 30, 30), (255, 140, 0), (20, 160, 60)
 GREY, PURPLE, DARK = (120, 120, 120), (150, 60, 200), (60, 60, 60)
@@ -95,6 +96,7 @@ class Workspace:
         self.still = False  # nothing moved at the last draw_state
         self.sent = Sent()  # what the moving parts were last sent
         self._last_drawn: tuple | None = None
+        self._trail_due = Every(TRAIL_PERIOD)
         self._camera_pending = None
         sc = client.scene
         sc.configure_environment_map(None)
@@ -168,6 +170,7 @@ class Workspace:
     def redraw(self) -> None:
         """Draw the state at the next `draw_state` even if nothing moved."""
         self._last_drawn = None
+        self._trail_due.reset()
         self.sent.forget()
 
     def show_countdown(self, text: str) -> None:
@@ -216,10 +219,12 @@ class Workspace:
             self._camera_pending = None
 
     def draw_state(
-        self, snap: Snapshot, v: WorldView, forces: bool, trail: bool, e_gain: float = 1.0
+        self, snap: Snapshot, v: WorldView, forces: bool, trail: bool, e_gain: float = 1.0,
+        wall: float | None = None,
     ) -> None:
         """The moving parts; `forces`: show forces, proxy, pointer and hand; `trail`: the
-        trail; `e_gain`: the proxy drawn at p + e_gain e (1: where it is).
+        trail; `e_gain`: the proxy drawn at p + e_gain e (1: where it is); `wall`: the wall
+        time now, s (the trail is redrawn at most every TRAIL_PERIOD of it; None: now).
 
         Sets `still` when nothing moved since the last call (nothing is sent then);
         otherwise sends only the nodes that moved by more than `SEND_TOL`.
@@ -245,7 +250,8 @@ class Workspace:
         if v.segments:
             seg = np.array([[[a[0], a[1], 0.0], [b[0], b[1], 0.0]] for a, b in v.segments])
             self.sent.set(self.n_links, "points", seg.astype(np.float32))
-        self._draw_trail(snap, trail)
+        if wall is None or not (trail and self.n_trail.visible) or self._trail_due.due(wall):
+            self._draw_trail(snap, trail)
 
     def _draw_tool(self, s, v: WorldView, forces: bool, e_gain: float) -> None:
         """The tool, the desired position, the proxy and the coupling."""
