@@ -130,7 +130,7 @@ async def _tab(i: int, url: str, start_drag: float, end: float, counts: TabCount
         await ws.send(msgspec.msgpack.encode(CAMERA))
         counts.owner = asyncio.get_running_loop().create_future()
         reader = asyncio.create_task(_receive(ws, counts))
-        owner = await asyncio.wait_for(counts.owner, 30)
+        owner = await asyncio.wait_for(counts.owner, 90)  # the page is built
         await asyncio.sleep(max(0.0, start_drag - time.monotonic()))
         await ws.send(drag_message("start", 0.0, 0.0, owner))
         k, period, x, y = 0, 1.0 / DRAG_HZ, 0.0, 0.0

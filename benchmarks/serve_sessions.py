@@ -38,6 +38,7 @@ from benchmarks._tab_clients import run_tabs  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DRAG_AFTER = 3.0  # s after the last tab opened: the pages are built
+STAGGER = 0.2  # s between tabs opening (a class joining, 5 tabs a second)
 
 
 def start_server(workers: int, n: int, repo: str) -> tuple[subprocess.Popen, str]:
@@ -87,7 +88,7 @@ def run(workers: int, n: int, seconds: float, repo: str = ROOT) -> dict:
     marks: dict[str, object] = {}
 
     def measure():
-        time.sleep(n * 0.05 + DRAG_AFTER + 1.0)  # one second into the drags
+        time.sleep(n * STAGGER + DRAG_AFTER + 1.0)  # one second into the drags
         marks["a"], marks["cpu_a"], marks["t_a"] = stats(url, 1), cpu_seconds(proc.pid), \
             time.perf_counter()  # fmt: skip
         marks["client_a"] = time.process_time()
@@ -99,7 +100,7 @@ def run(workers: int, n: int, seconds: float, repo: str = ROOT) -> dict:
     th = threading.Thread(target=measure, daemon=True)
     th.start()
     try:
-        tabs = run_tabs(url, n, drag_after=DRAG_AFTER, seconds=seconds + 1.5)
+        tabs = run_tabs(url, n, drag_after=DRAG_AFTER, seconds=seconds + 1.5, stagger=STAGGER)
         th.join(30)
     finally:
         proc.send_signal(signal.SIGTERM)
@@ -115,7 +116,7 @@ def run(workers: int, n: int, seconds: float, repo: str = ROOT) -> dict:
     p99 = [b[k]["lag_p99"] for k in common]
     errors = [t.error for t in tabs if t.error]
     ok = len(common) == n and not errors and min(rtf) >= 0.99 and stalls == 0
-    span = seconds + 1.5 + DRAG_AFTER
+    span = seconds + 1.5 + DRAG_AFTER + n * STAGGER
     return {
         "n": n,
         "sessions": len(common),
