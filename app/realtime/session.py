@@ -41,14 +41,12 @@ import time
 import traceback
 from collections.abc import Callable
 from concurrent.futures import Future
-from dataclasses import dataclass
-from typing import Any, Generic, Protocol, TypeVar
-
-import numpy as np
+from typing import Any, Generic
 
 from app.realtime.commands import Commands
 from app.realtime.history import History
 from app.realtime.loop import Loop, shared
+from app.realtime.snapshot import Snapshot, W
 from app.realtime.timing import SessionStats, Timing
 from scenes.sample import Sample
 
@@ -57,33 +55,6 @@ log = logging.getLogger(__name__)
 BATCH_PERIOD = 0.005  # wall time between batches, s
 MAX_CATCHUP = 0.1  # most sim time stepped in one batch before a re-sync, s
 HISTORY = 6.0  # sim time kept in the decimated history, s
-
-
-class SteppableWorld(Protocol):
-    T: float  # sample interval, s
-    t: float  # sim time, s
-
-    def step(self) -> Sample: ...
-
-
-W = TypeVar("W", bound=SteppableWorld)
-
-
-@dataclass(frozen=True)
-class Snapshot:
-    """A consistent copy of a session, taken under its lock.
-
-    sample: the latest sample (None before the first step); history: the last
-    `HISTORY` s of samples, decimated, as an (n, len(FIELDS)) array with
-    columns `scenes.sample.FIELDS`; view: what `view(world)` returned; seq:
-    the number of batches so far (a change means new data).
-    """
-
-    sample: Sample | None
-    history: np.ndarray
-    view: Any
-    stats: SessionStats
-    seq: int
 
 
 class Session(Generic[W]):

@@ -50,7 +50,8 @@ from concurrent.futures import Future
 import viser
 
 from app.realtime import compare
-from app.realtime.session import Session, Snapshot
+from app.realtime.session import Session
+from app.realtime.snapshot import Snapshot
 from app.realtime.world_view import WorldView
 from app.web.arm_panel import ArmPanel
 from app.web.compare_panel import ComparePanel, table_key

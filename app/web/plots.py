@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 import viser
 
-from app.realtime.session import Snapshot
+from app.realtime.snapshot import Snapshot
 from scenes.sample import FIELDS
 
 PLOT_SECONDS = 4.0  # live plot window, s

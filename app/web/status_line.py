@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import viser
 
-from app.realtime.session import Snapshot
+from app.realtime.snapshot import Snapshot
 from app.realtime.world_view import WorldView
 from app.web.sending import Every
 

@@ -35,7 +35,7 @@ import math
 import numpy as np
 import viser
 
-from app.realtime.session import Snapshot
+from app.realtime.snapshot import Snapshot
 from app.realtime.world_view import WorldView
 from app.web.compare_overlay import COMPARE_COLORS, CompareOverlay
 from app.web.sending import Every, Sent
@@ -219,7 +219,12 @@ class Workspace:
             self._camera_pending = None
 
     def draw_state(
-        self, snap: Snapshot, v: WorldView, forces: bool, trail: bool, e_gain: float = 1.0,
+        self,
+        snap: Snapshot,
+        v: WorldView,
+        forces: bool,
+        trail: bool,
+        e_gain: float = 1.0,
         wall: float | None = None,
     ) -> None:
         """The moving parts; `forces`: show forces, proxy, pointer and hand; `trail`: the

@@ -1,0 +1,38 @@
+"""What a session hands out: a consistent copy of it, and what a world must offer."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Protocol, TypeVar
+
+import numpy as np
+
+from app.realtime.timing import SessionStats
+from scenes.sample import Sample
+
+
+class SteppableWorld(Protocol):
+    T: float  # sample interval, s
+    t: float  # sim time, s
+
+    def step(self) -> Sample: ...
+
+
+W = TypeVar("W", bound=SteppableWorld)
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """A consistent copy of a session, taken under its lock.
+
+    sample: the latest sample (None before the first step); history: the last
+    `app.realtime.session.HISTORY` s of samples, decimated, as an (n, len(FIELDS)) array with
+    columns `scenes.sample.FIELDS`; view: what `view(world)` returned; seq:
+    the number of batches so far (a change means new data).
+    """
+
+    sample: Sample | None
+    history: np.ndarray
+    view: Any
+    stats: SessionStats
+    seq: int
