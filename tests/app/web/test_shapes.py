@@ -1,0 +1,58 @@
+"""The workspace's shapes: no more segments than the eye can tell, no farther than
+`CHORD_TOL` from the true curve (app/web/shapes.py)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from app.web.shapes import CHORD_TOL, fading_trail, ring, ring_segments, simplify
+
+
+def test_a_ring_has_as_few_segments_as_keep_it_within_the_tolerance():
+    for radius in (0.001, 0.0025, 0.01):
+        n = ring_segments(radius)
+        assert radius * (1 - math.cos(math.pi / n)) <= CHORD_TOL  # chord to arc
+        assert n == 48 or radius * (1 - math.cos(math.pi / (n - 1))) > CHORD_TOL
+        seg = ring((0.1, 0.2), radius, 0.0)
+        assert seg.shape == (n, 2, 3)
+        assert np.allclose(np.hypot(seg[:, 0, 0] - 0.1, seg[:, 0, 1] - 0.2), radius)
+    assert ring_segments(0.0) == 8 and ring_segments(10.0) == 48
+
+
+def _distance_to_path(q: np.ndarray, path: np.ndarray) -> np.ndarray:
+    a, b = path[:-1], path[1:]
+    ab = b - a
+    u = np.clip(np.einsum("ij,kj->ik", q, ab) - np.einsum("ij,ij->i", a, ab), 0, None)
+    u = np.clip(u / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-30), 0, 1)
+    near = a[None] + u[..., None] * ab[None]
+    return np.min(np.linalg.norm(q[:, None] - near, axis=2), axis=1)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_a_simplified_path_keeps_its_ends_and_strays_less_than_the_tolerance(seed):
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0, 2, 400)
+    w = rng.uniform(0.5, 4, 2)
+    xy = 0.03 * np.column_stack((np.sin(w[0] * t), np.sin(w[1] * t + 1))) + rng.normal(
+        0, 2e-6, (400, 2)
+    )
+    keep = simplify(xy)
+    assert keep[0] == 0 and keep[-1] == 399 and np.all(np.diff(keep) > 0)
+    assert len(keep) < 150  # a smooth path needs far fewer points
+    assert _distance_to_path(xy, xy[keep]).max() <= CHORD_TOL * (1 + 1e-9)
+
+
+def test_a_straight_path_is_two_points_and_a_resting_tool_has_no_trail():
+    xy = np.column_stack((np.linspace(0, 0.05, 100), np.zeros(100)))
+    keep = simplify(xy)
+    assert keep[0] == 0 and keep[-1] == 99 and len(keep) <= 4
+    t = np.arange(100) * 0.005
+    rest = np.full((100, 2), 0.01)
+    assert fading_trail(t, rest, 2.0, 2e-4, (0, 0, 255), (255, 255, 255), 0.0) is None
+    pts, colors = fading_trail(t, xy, 2.0, 2e-4, (0, 0, 255), (255, 255, 255), 0.0)
+    assert pts.shape[1:] == (2, 3) and len(pts) <= 3 and colors.shape == pts.shape
+    assert tuple(colors[-1, 1]) == (0, 0, 255)  # the newest end: the new colour
+    assert tuple(colors[0, 0]) == (63, 63, 255)  # 0.495 s of 2 s old: a quarter faded
