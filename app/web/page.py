@@ -152,11 +152,8 @@ class Page:
         self.gui_status = self.status.gui_status
         t = self.trial
         self.gui_start, self.gui_reset, self.gui_pause = t.gui_start, t.gui_reset, t.gui_pause
-        self.gui_autopilot, self.gui_task, self.gui_device = (
-            t.gui_autopilot,
-            t.gui_task,
-            t.gui_device,
-        )
+        self.gui_autopilot, self.gui_task = t.gui_autopilot, t.gui_task
+        self.gui_device = t.gui_device
         self.gui_record, self.gui_recording = t.gui_record, t.gui_recording
         self.gui_trail, self.gui_forces = self.view.gui_trail, self.view.gui_forces
         self.gui_e_gain, self.gui_sound = self.view.gui_e_gain, self.view.gui_sound

@@ -20,12 +20,10 @@ and only draws: the page (app/web/page.py) registers the drag callbacks on
 `n_grab`, `n_floor` and `n_pd_grab` and calls `draw_geometry` on a new world,
 `draw_state` about 30 times a second, both inside `client.atomic()`.
 
-Light for the browser (software WebGL draws every pixel of every node each
-frame): nodes are made once, then updated; a change below `SEND_TOL` is not
-sent (app/web/sending.py), a hidden node is not moved; no shadows (none to
-see from straight above; their passes were a third of a frame); the floor
-that takes the drags is a wireframe (fully transparent either way, without
-filling the canvas); curves have no more segments than the eye can tell.
+Light for the browser (it redraws every node each frame): nodes are made once,
+then updated, only by more than `SEND_TOL` (app/web/sending.py), never while
+hidden; alike nodes are one; no shadows (none to see from above); a wireframe
+floor; curves with no more segments than the eye can tell (app/web/shapes.py).
 """
 
 from __future__ import annotations
@@ -60,16 +58,9 @@ from app.web.shapes import (
 )
 from scenes.sample import FIELDS
 
-__all__ = [
-    "ARROW_MAX",
-    "CAMERA_FOV",
-    "COMPARE_COLORS",
-    "FORCE_SCALE",
-    "MIN_ASPECT",
-    "Workspace",
-    "camera_height",
-    "workspace_frame",
-]
+# Workspace, and the shapes' names the page's startup and the tests read from here.
+__all__ = ["ARROW_MAX", "CAMERA_FOV", "COMPARE_COLORS", "FORCE_SCALE", "MIN_ASPECT",
+           "Workspace", "camera_height", "workspace_frame"]  # fmt: skip
 
 GRAB_RADIUS = 0.012  # grab area around the tool dot, m (the 4 mm dot is too small for a mouse)
 TARGET_GRAB_RADIUS = 0.025  # free play: the red ring outside the tool's grab area, m
@@ -78,8 +69,7 @@ TRAIL_SECONDS = 2.0  # fading trail length, s
 TRAIL_PERIOD = 1 / 15  # wall time between trail redraws, s (its head lags the tool by less)
 TRAIL_STILL = 2e-4  # a trail spanning less than this is not drawn, m
 BLUE, RED, ORANGE, GREEN = (30, 90, 255), (230, 30, 30), (255, 140, 0), (20, 160, 60)
-GREY, PURPLE, DARK = (120, 120, 120), (150, 60, 200), (60, 60, 60)
-BLACK = (0, 0, 0)
+GREY, PURPLE, DARK, BLACK = (120, 120, 120), (150, 60, 200), (60, 60, 60), (0, 0, 0)
 TRAIL_OLD = (215, 225, 255)  # the colour the trail fades to
 POINTER_ARM = 0.002  # half-length of the pointer cross's bars, m
 HAND_RADIUS = 0.0015  # the hand ring, m
@@ -148,13 +138,8 @@ class Workspace:
         self.n_sat = sc.add_label("/ws/tool/saturated", "|f| = F (saturated)",
                                   position=(0.0, 0.01, 0.004 - Z_TOOL), anchor="bottom-center",
                                   visible=False)  # fmt: skip
-        self.n_countdown = sc.add_label(
-            "/ws/countdown",
-            "",
-            position=(0.0, 0.13, 0.01),
-            font_screen_scale=2.0,
-            anchor="center-center",
-        )
+        self.n_countdown = sc.add_label("/ws/countdown", "", position=(0.0, 0.13, 0.01),
+                                        font_screen_scale=2.0, anchor="center-center")  # fmt: skip
         # Free play: a ring around the tool's grab area.
         self.n_pd_grab = add_pad(sc, "/ws/p_d_grab", TARGET_GRAB_RADIUS, RED, 0.08, 0.0008,
                                  visible=False)  # fmt: skip
@@ -174,8 +159,7 @@ class Workspace:
         self.sent.forget()
 
     def show_countdown(self, text: str) -> None:
-        self.n_countdown.text = text
-        self.n_countdown.visible = bool(text)
+        self.n_countdown.text, self.n_countdown.visible = text, bool(text)
 
     def draw_geometry(self, v: WorldView, first: bool) -> None:
         """Static parts: circles, curve, grid, camera. On every new world."""
@@ -218,15 +202,8 @@ class Workspace:
         if pending is not None and look_down(self.client.camera, *pending):
             self._camera_pending = None
 
-    def draw_state(
-        self,
-        snap: Snapshot,
-        v: WorldView,
-        forces: bool,
-        trail: bool,
-        e_gain: float = 1.0,
-        wall: float | None = None,
-    ) -> None:
+    def draw_state(self, snap: Snapshot, v: WorldView, forces: bool, trail: bool,
+                   e_gain: float = 1.0, wall: float | None = None) -> None:  # fmt: skip
         """The moving parts; `forces`: show forces, proxy, pointer and hand; `trail`: the
         trail; `e_gain`: the proxy drawn at p + e_gain e (1: where it is); `wall`: the wall
         time now, s (the trail is redrawn at most every TRAIL_PERIOD of it; None: now).
