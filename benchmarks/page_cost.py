@@ -50,6 +50,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve()
 sys.path.insert(0, str(HERE.parents[1]))
 
+from benchmarks._page_js import PROJECT, WATCH  # noqa: E402
 from benchmarks._page_servers import BARE_DISC, PROBE, Child  # noqa: E402
 
 PROBE_PERIOD = 0.15  # wall time between probe moves, s
@@ -57,30 +58,6 @@ MEASURES = ("drag", "hover", "latency idle", "latency streaming")
 
 # --------------------------------------------------------------------- the browser side
 
-WATCH = """(name) => {
-  window.__seen = [];
-  let last = null;
-  const tick = () => {
-    const o = window.__viserMutable.nodeRefFromName[name];
-    if (o) {
-      const x = o.position.x;
-      if (last !== null && x !== last)
-        window.__seen.push([x, performance.timeOrigin + performance.now()]);
-      last = x;
-    }
-    requestAnimationFrame(tick);
-  };
-  requestAnimationFrame(tick);
-}"""
-PROJECT = """(name) => {
-  const m = window.__viserMutable;
-  const o = m && m.nodeRefFromName[name];
-  if (!o || !m.camera || !m.canvas) return null;
-  o.updateWorldMatrix(true, false);
-  const v = o.getWorldPosition(o.position.clone()).project(m.camera);
-  const r = m.canvas.getBoundingClientRect();
-  return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
-}"""
 READY = """(names) => {
   const m = window.__viserMutable;
   if (!m || !m.canvas || !m.camera) return false;

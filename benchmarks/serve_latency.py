@@ -30,22 +30,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from benchmarks._browser import demo_with_tab  # noqa: E402
-
-WATCH = """(name) => {
-  window.__seen = [];
-  let last = null;
-  const tick = () => {
-    const o = window.__viserMutable.nodeRefFromName[name];
-    if (o) {
-      const x = o.position.x;
-      if (last !== null && x !== last)
-        window.__seen.push([x, performance.timeOrigin + performance.now()]);
-      last = x;
-    }
-    requestAnimationFrame(tick);
-  };
-  requestAnimationFrame(tick);
-}"""
+from benchmarks._page_js import WATCH  # noqa: E402
 
 
 def _match(page, sent: dict[float, float], tol: float) -> np.ndarray:

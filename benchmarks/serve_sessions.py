@@ -71,9 +71,7 @@ def stats(url: str, last: float) -> dict:
 
 def sessions_of(report: dict) -> dict[tuple[int, int], dict]:
     """(worker, tab) -> that session's stats."""
-    return {
-        (w["worker"], s["tab"]): s for w in report["workers"] for s in w["sessions"]
-    }
+    return {(w["worker"], s["tab"]): s for w in report["workers"] for s in w["sessions"]}
 
 
 def cpu_seconds(pid: int) -> float:

@@ -16,20 +16,13 @@ import tempfile
 import time
 from collections.abc import Callable
 
+from benchmarks._page_js import PROJECT
 from tests.support.chromium import CHROMIUM, CHROMIUM_ARGS, VIEWPORT
 from tests.support.waiting import until
 
 READY_TIMEOUT = 60.0  # s; software WebGL on 2 cores is slow to start
 
-_PROJECT = """(name) => {
-  const m = window.__viserMutable;
-  const o = m && m.nodeRefFromName[name];
-  if (!o || !m.camera || !m.canvas) return null;
-  o.updateWorldMatrix(true, false);
-  const v = o.getWorldPosition(o.position.clone()).project(m.camera);
-  const r = m.canvas.getBoundingClientRect();
-  return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
-}"""
+_PROJECT = PROJECT
 _WORLD_TO_SCREEN = """([x, y, z]) => {
   const m = window.__viserMutable;
   const root = m.nodeRefFromName[''] || m.scene;

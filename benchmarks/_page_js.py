@@ -1,0 +1,27 @@
+"""Scripts the benchmarks run in the page (three.js state through viser's
+`window.__viserMutable`); the browser tests use them too."""
+
+WATCH = """(name) => {
+  window.__seen = [];
+  let last = null;
+  const tick = () => {
+    const o = window.__viserMutable.nodeRefFromName[name];
+    if (o) {
+      const x = o.position.x;
+      if (last !== null && x !== last)
+        window.__seen.push([x, performance.timeOrigin + performance.now()]);
+      last = x;
+    }
+    requestAnimationFrame(tick);
+  };
+  requestAnimationFrame(tick);
+}"""
+PROJECT = """(name) => {
+  const m = window.__viserMutable;
+  const o = m && m.nodeRefFromName[name];
+  if (!o || !m.camera || !m.canvas) return null;
+  o.updateWorldMatrix(true, false);
+  const v = o.getWorldPosition(o.position.clone()).project(m.camera);
+  const r = m.canvas.getBoundingClientRect();
+  return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
+}"""
