@@ -14,7 +14,10 @@ import math
 import os
 import time
 
-LAG_HISTORY_S = 60.0  # the longest /stats.json?last=S, s (the sessions keep 60 s of lags)
+from app.realtime.session import BATCH_PERIOD
+from app.realtime.timing import LAG_WINDOW
+
+LAG_HISTORY_S = LAG_WINDOW * BATCH_PERIOD  # the longest /stats.json?last=S: the lags kept, s
 
 
 def _finite(x: object) -> object:
