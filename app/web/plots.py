@@ -71,7 +71,7 @@ class LivePlots:
         h = snap.history
         if len(h) < 2:
             return
-        keep = h[h[:, 0] >= h[-1, 0] - PLOT_SECONDS]
+        keep = h[int(np.searchsorted(h[:, 0], h[-1, 0] - PLOT_SECONDS)) :]  # t ascending
         f = np.hypot(keep[:, FIELDS.index("fx")], keep[:, FIELDS.index("fy")])
         e = np.hypot(keep[:, FIELDS.index("ex")], keep[:, FIELDS.index("ey")]) * 1e3
         limit = s.law.limit if s is not None else None

@@ -28,7 +28,7 @@ class Sent:
 
     def __init__(self, tol: float = SEND_TOL) -> None:
         self.tol = tol
-        self._last: dict[tuple[str, str], np.ndarray] = {}
+        self._last: dict[tuple[str, str], tuple | np.ndarray] = {}
         self.sent = 0
         self.skipped = 0
 
@@ -37,10 +37,14 @@ class Sent:
         old = self._last.get((node.name, attr))
         if old is None:
             return False
-        new = np.asarray(value)
-        if old.shape != new.shape:
-            return False
         tol = self.tol if tol is None else tol
+        if type(value) is tuple and type(old) is tuple:  # a position: plain floats are cheaper
+            return len(value) == len(old) and all(
+                abs(a - b) <= tol for a, b in zip(value, old, strict=True)
+            )
+        new = np.asarray(value)
+        if not isinstance(old, np.ndarray) or old.shape != new.shape:
+            return False
         return new.size == 0 or float(np.max(np.abs(new - old))) <= tol
 
     def set(self, node, attr: str, value, tol: float | None = None) -> bool:
@@ -48,7 +52,8 @@ class Sent:
         if self.same(node, attr, value, tol):
             self.skipped += 1
             return False
-        self._last[(node.name, attr)] = np.array(value, dtype=float)
+        kept = tuple(map(float, value)) if type(value) is tuple else np.array(value, dtype=float)
+        self._last[(node.name, attr)] = kept
         setattr(node, attr, value)
         self.sent += 1
         return True

@@ -143,40 +143,46 @@ def simplify(xy: np.ndarray, tol: float = CHORD_TOL, passes: int = 8) -> np.ndar
     its neighbours (never two neighbours at once), tol_k growing as 2^k with the
     spans and summing to tol over the passes; a point dropped stays within the
     sum of the later tolerances of the final path (the distance to a segment is
-    convex). Vectorized: a few hundred microseconds for a 400-point trail."""
+    convex). Vectorized on x and y apart (one small array op costs about as much
+    as a hundred elements of it): about 0.2 ms for a 400-point trail here."""
     keep = np.arange(len(xy))
+    x, y = np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1])
     shares = 2.0 ** np.arange(passes) / (2.0**passes - 1)
     for k in range(passes):
         if len(keep) < 3:
             break
-        p = xy[keep]
-        a, q, b = p[:-2], p[1:-1], p[2:]
-        ab, aq = b - a, q - a
-        length2 = np.einsum("ij,ij->i", ab, ab)
-        u = np.clip(np.einsum("ij,ij->i", aq, ab) / np.where(length2 > 0, length2, 1.0), 0, 1)
-        off = aq - u[:, None] * ab
-        near = np.einsum("ij,ij->i", off, off) < (tol * shares[k]) ** 2
-        near &= np.arange(len(near)) % 2 == k % 2
+        px, py = x[keep], y[keep]
+        abx, aby = px[2:] - px[:-2], py[2:] - py[:-2]
+        aqx, aqy = px[1:-1] - px[:-2], py[1:-1] - py[:-2]
+        length2 = abx * abx + aby * aby
+        length2[length2 == 0] = 1.0  # no length: u = 0, the distance to its end
+        u = np.clip((aqx * abx + aqy * aby) / length2, 0, 1)
+        ox, oy = aqx - u * abx, aqy - u * aby
+        near = ox * ox + oy * oy < (tol * shares[k]) ** 2
+        near[1 - k % 2 :: 2] = False
         if near.any():
-            keep = keep[np.concatenate(([True], ~near, [True]))]
+            drop = np.ones(len(keep), bool)
+            drop[1:-1] = ~near
+            keep = keep[drop]
     return keep
 
 
 def fading_trail(t: np.ndarray, xy: np.ndarray, seconds: float, still: float, new, old,
                  z: float) -> tuple[np.ndarray, np.ndarray] | None:  # fmt: skip
-    """The path xy (n, 2) of the last `seconds` before t[-1] as segments at height z,
-    coloured from `new` (now) to `old` (`seconds` ago), simplified; None if it spans
-    less than `still` (m) in x and in y."""
+    """The path xy (n, 2) of the last `seconds` before t[-1] (t ascending) as segments at
+    height z, coloured from `new` (now) to `old` (`seconds` ago), simplified; None if it
+    spans less than `still` (m) in x and in y."""
     if len(t) < 2:
         return None
-    recent = t >= t[-1] - seconds
-    t, xy = t[recent], xy[recent]
+    first = int(np.searchsorted(t, t[-1] - seconds))
+    t, xy = t[first:], xy[first:]
     if len(t) < 2 or max(np.ptp(xy[:, 0]), np.ptp(xy[:, 1])) <= still:
         return None
     kept = simplify(xy)
-    age = (t[-1] - t[kept]) / seconds  # 0 newest .. 1 oldest
-    a = np.clip(np.stack((age[:-1], age[1:]), axis=1), 0, 1)[..., None]
-    colors = (np.array(new) * (1 - a) + np.array(old) * a).astype(np.uint8)
+    age = np.minimum((t[-1] - t[kept]) / seconds, 1.0)  # 0 newest .. 1 oldest
+    a = np.repeat(age, 2)[1:-1].reshape(-1, 2, 1)  # each segment's two ends
+    new = np.asarray(new, float)
+    colors = (new + (np.asarray(old, float) - new) * a).astype(np.uint8)
     return polyline(xy[kept], z).astype(np.float32), colors
 
 

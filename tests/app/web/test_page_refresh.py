@@ -40,6 +40,18 @@ def test_sent_skips_what_moved_less_than_its_tolerance():
     assert sent.set(node, "position", (2 * SEND_TOL, 0.0, 0.0))  # sent again after forget
 
 
+def test_sent_compares_tuples_and_arrays_by_their_numbers():
+    node = type("Node", (), {"name": "/n"})()
+    sent = Sent()
+    assert sent.set(node, "position", np.zeros(3))
+    assert not sent.set(node, "position", (0.0, 0.0, 0.0))  # a tuple after an array
+    assert sent.set(node, "position", (0.0, 2 * SEND_TOL, 0.0))
+    assert not sent.set(node, "position", (0.0, 2.5 * SEND_TOL, 0.0))  # tuple after tuple
+    assert sent.set(node, "position", (0.0, 0.0))  # another length: sent
+    assert sent.set(node, "position", (0.0, float("nan"), 0.0))  # NaN is never the same
+    assert sent.set(node, "position", np.zeros(3))  # an array after a tuple
+
+
 def test_every_lets_a_call_through_once_a_period_of_the_wall_time_given():
     every = Every(0.1)
     walls = [0.0, 0.03, 0.06, 0.095, 0.12, 0.2, 0.21]
