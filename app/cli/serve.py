@@ -35,8 +35,8 @@ from app.web.capacity import (
     DEFAULT_IDLE_FREE_S,
     DEFAULT_IDLE_PAUSE_S,
     DEFAULT_MAX_PER_ADDRESS,
-    DEFAULT_MAX_SESSIONS,
     Limits,
+    default_max_sessions,
 )
 from app.web.server import DEFAULT_RECORDINGS, DemoServer
 from app.web.tab_record import DEFAULT_BUDGET_BYTES, DEFAULT_MAX_BYTES
@@ -106,8 +106,12 @@ def _serve_stats(server: DemoServer, limits: Limits) -> None:
 
 
 def _limits(args: argparse.Namespace) -> Limits:
+    """The flags' limits; no --max-sessions: the default for --workers (or one per core)."""
+    n = getattr(args, "max_sessions", None)
+    if n is None:
+        n = default_max_sessions(getattr(args, "workers", 1) or cores())
     return Limits(
-        max_sessions=getattr(args, "max_sessions", DEFAULT_MAX_SESSIONS),
+        max_sessions=n,
         max_per_address=getattr(args, "max_sessions_per_address", DEFAULT_MAX_PER_ADDRESS),
         idle_pause_s=getattr(args, "idle_pause", DEFAULT_IDLE_PAUSE_S),
         idle_free_s=getattr(args, "idle_timeout", DEFAULT_IDLE_FREE_S),

@@ -15,6 +15,8 @@ from app.web.capacity import (
     DEFAULT_IDLE_PAUSE_S,
     DEFAULT_MAX_PER_ADDRESS,
     DEFAULT_MAX_SESSIONS,
+    SESSIONS_PER_WORKER,
+    default_max_sessions,
 )
 from app.web.numbers import parse_number
 from app.web.server import DEFAULT_RECORDINGS, DEFAULT_SCENE, SCENES
@@ -69,9 +71,11 @@ def _add_network_args(p: argparse.ArgumentParser) -> None:
 
 def _add_limit_args(p: argparse.ArgumentParser) -> None:
     """Sessions in all, per address, idle pause and free (for the whole server)."""
-    p.add_argument("--max-sessions", type=_count, default=DEFAULT_MAX_SESSIONS, metavar="N",
-                   help=f"sessions at once, over all workers (default {DEFAULT_MAX_SESSIONS}, "
-                   "from benchmarks/serve_sessions.py; see README)")  # fmt: skip
+    here = default_max_sessions(cores())
+    p.add_argument("--max-sessions", type=_count, default=None, metavar="N",
+                   help=f"sessions at once, over all workers (default {SESSIONS_PER_WORKER} per "
+                   f"worker, at least {DEFAULT_MAX_SESSIONS}: {here} here with one worker per "
+                   "core; from benchmarks/serve_sessions.py, see README)")  # fmt: skip
     p.add_argument("--max-sessions-per-address", type=_count, default=DEFAULT_MAX_PER_ADDRESS,
                    metavar="N", help="sessions from one client address, over all workers "
                    f"(default {DEFAULT_MAX_PER_ADDRESS})")  # fmt: skip

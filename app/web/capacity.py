@@ -1,11 +1,13 @@
 """How many sessions a server holds, per client address, and when an idle one goes.
 
-The default cap comes from `benchmarks/serve_sessions.py` on the 2-core
-machine this was built on: 12 sessions held real time (min RTF 1.000, lag p99
-6.7 ms, no stall) and 15 did not (a stall, lag p99 30 ms). That benchmark
-steps the worlds only; each browser tab also costs its page refresh (30 Hz)
-and its rerun stream, so the default keeps a third in reserve: 8 sessions.
-Measure your own machine and pass `serve --max-sessions N`.
+The default cap grows with the workers (`default_max_sessions`): 4 sessions per
+worker, and never fewer than 8 (one worker, as before the workers existed).
+The 4 comes from `benchmarks/serve_sessions.py` (tabs that stream and drag at
+20 Hz) on the 2-core machines this was built on: one worker held 10 tabs in
+real time on the faster of them and 4 on the slower (whose world step is
+about 4x dearer); each browser tab also costs its rerun stream. So a 2-core
+machine gets 8, a teacher's 8-core laptop 32. Measure your own machine and
+pass `serve --max-sessions N`.
 """
 
 from __future__ import annotations
@@ -13,11 +15,17 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-MEASURED_REAL_TIME_SESSIONS = 12  # serve_sessions.py, 2 cores: 12 real time, 15 not
-DEFAULT_MAX_SESSIONS = 8  # 2/3 of the measured count: pages and rerun streams cost too
+MEASURED_PER_WORKER = (10, 4)  # serve_sessions.py, --workers 1: dragged tabs in real time
+SESSIONS_PER_WORKER = 4  # the default share of each worker (the slower machine's count)
+DEFAULT_MAX_SESSIONS = 8  # the least default, and that of one server built in Python
 DEFAULT_MAX_PER_ADDRESS = 4  # sessions from one client address (a teacher may open a few tabs)
 DEFAULT_IDLE_PAUSE_S = 600.0  # no input for this long: the session pauses, s (0: never)
 DEFAULT_IDLE_FREE_S = 1800.0  # no input for this long: the session is freed, s (0: never)
+
+
+def default_max_sessions(workers: int) -> int:
+    """`serve`'s --max-sessions when none is given, for `workers` worker processes."""
+    return max(DEFAULT_MAX_SESSIONS, SESSIONS_PER_WORKER * workers)
 
 
 @dataclass(frozen=True)

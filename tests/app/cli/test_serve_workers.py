@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from app.cli.serve import _worker_count, add_parser
-from app.web.capacity import Limits
+from app.cli.serve import _limits, _worker_count, add_parser
+from app.web.capacity import DEFAULT_MAX_SESSIONS, Limits, default_max_sessions
 from tests.support.raw_client import become_a_tab, connect, drain
 from tests.support.serving import serving
 from tests.support.waiting import until
@@ -41,6 +41,13 @@ def test_workers_default_to_one_per_core_but_not_more_than_sessions():
     assert _worker_count(args, Limits()) == min(CORES, Limits().max_sessions)
     assert _worker_count(args, Limits(max_sessions=1)) == 1
     assert _worker_count(_parse("--workers", "1"), Limits()) == 1
+
+
+def test_the_session_cap_defaults_to_a_share_per_worker_and_a_given_one_wins():
+    assert _limits(_parse()).max_sessions == default_max_sessions(CORES)  # one worker per core
+    assert _limits(_parse("--workers", "1")).max_sessions == DEFAULT_MAX_SESSIONS
+    assert _limits(_parse("--workers", "1", "--max-sessions", "3")).max_sessions == 3
+    assert _limits(_parse("--max-sessions", "30")).max_sessions == 30
 
 
 @pytest.mark.parametrize(

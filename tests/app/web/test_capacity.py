@@ -8,7 +8,13 @@ import socket
 
 import pytest
 
-from app.web.capacity import DEFAULT_MAX_SESSIONS, MEASURED_REAL_TIME_SESSIONS, Limits
+from app.web.capacity import (
+    DEFAULT_MAX_SESSIONS,
+    MEASURED_PER_WORKER,
+    SESSIONS_PER_WORKER,
+    Limits,
+    default_max_sessions,
+)
 from app.web.server import DemoServer
 from tests.support.raw_client import become_a_tab, connect, drain, gui_update, send
 from tests.support.waiting import until
@@ -27,7 +33,13 @@ def test_limits_rule():
     assert Limits(idle_pause_s=0, idle_free_s=0).idle_state(1e9) == "active"
     with pytest.raises(ValueError, match="max_sessions"):
         Limits(max_sessions=0)
-    assert DEFAULT_MAX_SESSIONS < MEASURED_REAL_TIME_SESSIONS  # headroom for pages and streams
+    assert min(MEASURED_PER_WORKER) >= SESSIONS_PER_WORKER  # what one worker was seen to hold
+
+
+def test_the_default_cap_grows_with_the_workers_from_the_least_default():
+    assert default_max_sessions(1) == default_max_sessions(2) == DEFAULT_MAX_SESSIONS == 8
+    assert default_max_sessions(3) == 12 and default_max_sessions(8) == 32
+    assert Limits().max_sessions == DEFAULT_MAX_SESSIONS  # one server built in Python
 
 
 def _tab(server, ws):
