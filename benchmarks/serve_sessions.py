@@ -75,10 +75,19 @@ def sessions_of(report: dict) -> dict[tuple[int, int], dict]:
 
 
 def cpu_seconds(pid: int) -> float:
-    """CPU time (user + system) of a process and its children so far, s."""
-    out = subprocess.run(["ps", "-o", "cputimes=", "--ppid", str(pid), "-p", str(pid)],
-                         capture_output=True, text=True).stdout  # fmt: skip
-    return sum(float(x) for x in out.split())
+    """CPU time (user + system) of a process and its children so far, s (to the
+    clock tick, from /proc; `ps` rounds to whole seconds)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    kids = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout
+    total = 0.0
+    for p in [pid, *map(int, kids.split())]:
+        try:
+            with open(f"/proc/{p}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:  # gone meanwhile
+            continue
+        total += (int(fields[11]) + int(fields[12])) / tick  # utime, stime
+    return total
 
 
 def run(workers: int, n: int, seconds: float, repo: str = ROOT) -> dict:
