@@ -233,9 +233,9 @@ class Session(Generic[W]):
     def lag_percentile(self, q: float, last_s: float | None = None) -> float:
         """Percentile q (0-100) of the lags of the batches of the last `last_s` s of
         wall time (default: the last LAG_WINDOW batches), s."""
-        last = None if last_s is None else round(last_s / self._loop.period)
+        since = None if last_s is None else self._clock() - last_s
         with self._lock:
-            return self._timing.lag_percentile(q, last)
+            return self._timing.lag_percentile(q, since)
 
     # ----------------------------------------------------------- the batch
 
@@ -291,7 +291,7 @@ class Session(Generic[W]):
             self._error = f"{type(exc).__name__}: {exc}"
             self._paused = True
             log.warning("%s: step failed, paused:\n%s", self.name, traceback.format_exc())
-        self._timing.record_batch(len(samples), max(behind, 0.0), stalled=stalled)
+        self._timing.record_batch(len(samples), max(behind, 0.0), stalled=stalled, now=now)
         if stalled:
             self._resync(now)
         if samples:

@@ -46,16 +46,19 @@ class Timing:
         self.lag = 0.0
         self.lag_max = 0.0
         self._lags = np.zeros(LAG_WINDOW)
+        self._walls = np.full(LAG_WINDOW, -np.inf)  # the wall time of each lag, s
         self._n_lags = 0
         self._rtf_marks: collections.deque[tuple[float, float]] = collections.deque()
 
-    def record_batch(self, steps: int, lag: float, *, stalled: bool) -> None:
-        """One batch of `steps` steps that started `lag` s behind (a stall if stalled)."""
+    def record_batch(self, steps: int, lag: float, *, stalled: bool, now: float = 0.0) -> None:
+        """One batch of `steps` steps that started `lag` s behind at wall time `now`
+        (s; a stall if stalled)."""
         self.steps += steps
         self.batches += 1
         self.lag = lag
         self.lag_max = max(self.lag_max, lag)
-        self._lags[self._n_lags % LAG_WINDOW] = lag
+        i = self._n_lags % LAG_WINDOW
+        self._lags[i], self._walls[i] = lag, now
         self._n_lags += 1
         if stalled:
             self.stalls += 1
@@ -78,14 +81,14 @@ class Timing:
                 return (s1 - s0) / (w1 - w0)
         return 0.0
 
-    def lag_percentile(self, q: float, last: int | None = None) -> float:
-        """Percentile q (0-100) of the lags of the last `last` batches (default and at
-        most LAG_WINDOW), s; 0 before the first batch."""
-        n = min(self._n_lags, LAG_WINDOW if last is None else max(1, min(int(last), LAG_WINDOW)))
-        if n == 0:
-            return 0.0
-        newest = (self._n_lags - 1) % LAG_WINDOW
-        return float(np.percentile(self._lags[(newest - np.arange(n)) % LAG_WINDOW], q))
+    def lag_percentile(self, q: float, since: float | None = None) -> float:
+        """Percentile q (0-100) of the lags of the batches at wall time >= `since` (s;
+        default: all of the last LAG_WINDOW batches), s; 0 when there are none."""
+        n = min(self._n_lags, LAG_WINDOW)
+        lags, walls = self._lags[:n], self._walls[:n]
+        if since is not None:
+            lags = lags[walls >= since]
+        return float(np.percentile(lags, q)) if len(lags) else 0.0
 
     def stats(self, sim_time: float, *, paused: bool, error: str | None) -> SessionStats:
         return SessionStats(

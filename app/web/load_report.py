@@ -4,7 +4,8 @@
 `report(last)` is what `/stats.json` shows of this server: the port, pid,
 session count and, per session, its `SessionStats` fields plus `lag_p99`
 (`Session.lag_percentile(99, last)`: over the batches of the last `last` s
-when given, else over the session's lag window of 60 s).
+of wall time when given, else over the session's last 12000 batches, 60 s
+at 200 Hz).
 """
 
 from __future__ import annotations

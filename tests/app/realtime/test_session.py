@@ -223,19 +223,20 @@ def test_bad_construction():
         Session(CountingWorld(), max_catchup=math.nan)
 
 
-def test_lag_percentile_of_the_recent_batches_only():
+def test_lag_percentile_of_the_batches_of_a_wall_time_window_only():
     from app.realtime.timing import LAG_WINDOW, Timing
 
     t = Timing()
-    for _ in range(100):
-        t.record_batch(1, 0.5, stalled=False)  # an old slow spell
-    for _ in range(50):
-        t.record_batch(1, 0.001, stalled=False)
-    assert t.lag_percentile(99) == 0.5  # the whole window
-    assert t.lag_percentile(99, last=50) == 0.001  # the last 50 batches
-    assert t.lag_percentile(50, last=10**9) == 0.5  # at most the window
-    for _ in range(LAG_WINDOW):  # the ring wraps: the newest are still the last ones
-        t.record_batch(1, 0.002, stalled=False)
-    t.record_batch(1, 0.3, stalled=False)
-    assert t.lag_percentile(100, last=1) == 0.3
-    assert t.lag_percentile(100, last=2) == 0.3 and t.lag_percentile(0, last=2) == 0.002
+    for k in range(100):  # a quiet spell: a slow batch every 1/30 s, up to 3.3 s
+        t.record_batch(53, 0.033, stalled=False, now=k / 30)
+    for k in range(1800):  # then busy: 1.8 s of batches at 1 kHz (fewer than 200 Hz would be)
+        t.record_batch(8, 0.004, stalled=False, now=3.4 + k / 1000)
+    assert t.lag_percentile(99) == 0.033  # the whole ring holds the quiet spell
+    assert t.lag_percentile(99, since=3.4) == 0.004  # the window holds only busy batches
+    assert t.lag_percentile(100, since=3.3) == 0.033  # its edge holds the last quiet one
+    assert t.lag_percentile(99, since=99.0) == 0.0  # no batch in the window
+    for k in range(LAG_WINDOW):  # the ring wraps: the oldest are forgotten
+        t.record_batch(1, 0.002, stalled=False, now=10.0 + k / 1000)
+    t.record_batch(1, 0.3, stalled=False, now=30.0)
+    assert t.lag_percentile(100) == 0.3 and t.lag_percentile(0) == 0.002
+    assert t.lag_percentile(0, since=30.0) == 0.3
