@@ -114,7 +114,7 @@ def latency(page, child: Child, n: int, base: float) -> float:
 
 
 def measure(ctx, child: Child, args, r: int) -> dict[str, float]:
-    grab = "/ws/tool_grab" if child.kind == "ours" else BARE_DISC
+    grab = "/ws/tool/grab" if child.kind == "ours" else BARE_DISC
     page = open_page(ctx, child, grab, args.dpr)
     try:
         out = {}

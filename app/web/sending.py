@@ -23,12 +23,13 @@ class Sent:
     """The values last sent to the attributes of some viser nodes.
 
     `set(node, attr, value)` does `node.attr = value` unless every number of
-    value is within `tol` of the last one sent (same shape); counts what it
-    sent and skipped (`sent`, `skipped`)."""
+    value is within `tol` of the last one sent (same shape); `exact` unless
+    value equals the last one sent; both count what they sent and skipped
+    (`sent`, `skipped`)."""
 
     def __init__(self, tol: float = SEND_TOL) -> None:
         self.tol = tol
-        self._last: dict[tuple[str, str], tuple | np.ndarray] = {}
+        self._last: dict[tuple[str, str], object] = {}
         self.sent = 0
         self.skipped = 0
 
@@ -54,6 +55,19 @@ class Sent:
             return False
         kept = tuple(map(float, value)) if type(value) is tuple else np.array(value, dtype=float)
         self._last[(node.name, attr)] = kept
+        setattr(node, attr, value)
+        self.sent += 1
+        return True
+
+    def exact(self, node, attr: str, value) -> bool:
+        """Send node.attr = value (a flag or a text) unless it is the value last sent
+        this way; True if sent. Viser skips an unchanged value too, but only after
+        casting and checking it (tens of microseconds a call here)."""
+        key = (node.name, attr)
+        if key in self._last and self._last[key] == value:
+            self.skipped += 1
+            return False
+        self._last[key] = value
         setattr(node, attr, value)
         self.sent += 1
         return True

@@ -63,6 +63,7 @@ __all__ = ["ARROW_MAX", "CAMERA_FOV", "COMPARE_COLORS", "FORCE_SCALE", "MIN_ASPE
            "Workspace", "camera_height", "workspace_frame"]  # fmt: skip
 
 GRAB_RADIUS = 0.012  # grab area around the tool dot, m (the 4 mm dot is too small for a mouse)
+GRAB_PAD = "/ws/tool/grab"  # the drag pad: a child of the tool, so it moves with it
 TARGET_GRAB_RADIUS = 0.025  # free play: the red ring outside the tool's grab area, m
 ARROW_MIN = 0.004  # shorter arrows are not drawn (their head would dwarf them), m
 TRAIL_SECONDS = 2.0  # fading trail length, s
@@ -117,7 +118,8 @@ class Workspace:
         self.n_tool = sc.add_cylinder(
             "/ws/tool", radius=0.002, height=0.0005, color=BLUE, position=(0, 0, Z_TOOL)
         )
-        self.n_grab = add_pad(sc, "/ws/tool_grab", GRAB_RADIUS, BLUE, 0.12, 0.0015)
+        # The tool's drag pad moves with it (a child node: no message of its own).
+        self.n_grab = add_pad(sc, GRAB_PAD, GRAB_RADIUS, BLUE, 0.12, 0.0015 - Z_TOOL)
         self.n_hand = add_lines(sc, "/ws/hand", ring((0, 0), HAND_RADIUS, 0.0), DARK, 3.0)
         self.n_hand.visible = False
         a = POINTER_ARM
@@ -159,7 +161,8 @@ class Workspace:
         self.sent.forget()
 
     def show_countdown(self, text: str) -> None:
-        self.n_countdown.text, self.n_countdown.visible = text, bool(text)
+        self.sent.exact(self.n_countdown, "text", text)
+        self.sent.exact(self.n_countdown, "visible", bool(text))
 
     def draw_geometry(self, v: WorldView, first: bool) -> None:
         """Static parts: circles, curve, grid, camera. On every new world."""
@@ -238,22 +241,25 @@ class Workspace:
     def _draw_tool(self, s, v: WorldView, forces: bool, e_gain: float) -> None:
         """The tool, the desired position, the proxy and the coupling."""
         put = self.sent.set
+        put, show = self.sent.set, self.sent.exact
         put(self.n_tool, "position", (s.px, s.py, Z_TOOL))
-        put(self.n_grab, "position", (s.px, s.py, 0.0015))
         put(self.n_pd, "position", (s.pdx, s.pdy, 0.001))
-        self.n_pd_grab.visible = v.task == "free"
-        if self.n_pd_grab.visible:
+        free = v.task == "free"
+        show(self.n_pd_grab, "visible", free)
+        if free:
             put(self.n_pd_grab, "position", (s.pdx, s.pdy, 0.0008))
         qx, qy = s.px + e_gain * s.ex, s.py + e_gain * s.ey  # p_s when e_gain = 1
         shown = forces and v.setting.controller != "none"
-        self.n_proxy.visible = self.n_coupling.visible = shown
-        self.n_e_gain.visible = shown and e_gain != 1.0
+        show(self.n_proxy, "visible", shown)
+        show(self.n_coupling, "visible", shown)
+        gain = shown and e_gain != 1.0
+        show(self.n_e_gain, "visible", gain)
         if shown:
             put(self.n_proxy, "position", (qx, qy, Z_PROXY))
             line = np.array([[[s.px, s.py, Z_PROXY], [qx, qy, Z_PROXY]]], np.float32)
             put(self.n_coupling, "points", line)
-        if self.n_e_gain.visible:
-            self.n_e_gain.text = f"e x{e_gain:g}"
+        if gain:
+            show(self.n_e_gain, "text", f"e x{e_gain:g}")
             put(self.n_e_gain, "position", (qx + 0.002, qy - 0.002, Z_PROXY))
 
     def _draw_forces(self, s, forces: bool) -> None:
@@ -265,16 +271,17 @@ class Workspace:
         if forces and math.hypot(s.hx, s.hy) * FORCE_SCALE > ARROW_MIN:
             arrows.append(arrow(s.p, s.h, 0.0032))
             colors.append(GREEN)
-        self.n_forces.visible = bool(arrows)
+        self.sent.exact(self.n_forces, "visible", bool(arrows))
         if arrows:
             self.sent.set(self.n_forces, "points", np.concatenate(arrows))
             self.sent.set(self.n_forces, "colors", np.array(colors, np.uint8), tol=0.0)
-        self.n_sat.visible = bool(s.saturated) and forces
+        self.sent.exact(self.n_sat, "visible", bool(s.saturated) and forces)
 
     def _draw_hand(self, s, hs, forces: bool) -> None:
         """The hand, the pointer, the arm's and the grip's lines (while gripping)."""
         grip = bool(hs.gripping) and forces
-        self.n_hand.visible = self.n_pointer.visible = self.n_arm.visible = grip
+        for node in (self.n_hand, self.n_pointer, self.n_arm):
+            self.sent.exact(node, "visible", grip)
         if grip:
             put, z = self.sent.set, Z_LINES
             put(self.n_hand, "position", (hs.x, hs.y, Z_HAND))
@@ -288,7 +295,7 @@ class Workspace:
         xy = h[:, [FIELDS.index("px"), FIELDS.index("py")]]
         drawn = trail and fading_trail(h[:, 0], xy, TRAIL_SECONDS, TRAIL_STILL, BLUE, TRAIL_OLD,
                                        0.0008)  # fmt: skip
-        self.n_trail.visible = bool(drawn)
+        self.sent.exact(self.n_trail, "visible", bool(drawn))
         if drawn:
             self.sent.set(self.n_trail, "points", drawn[0])
             self.sent.set(self.n_trail, "colors", drawn[1], tol=0.0)

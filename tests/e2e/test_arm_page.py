@@ -42,7 +42,7 @@ def test_a_held_pointer_shows_the_robot_push_as_offsets(browser, demo):
     page.get_by_role("button", name="Start trial").click()
     wait_for(lambda: view(tab).phase == "countdown", 10, "the countdown")
     # Grab the tool at home and hold still (a drag starts after a few pixels).
-    x0, y0 = node_xy(page, "/ws/tool_grab")
+    x0, y0 = node_xy(page, "/ws/tool/grab")
     page.mouse.move(x0, y0)
     page.mouse.down()
     for dx in (2, 4, 6, 8):
@@ -124,7 +124,7 @@ def test_compare_h_runs_end_to_end_and_a_drag_cancels_it(browser, demo):
         "the second trial's countdown",
     )
     home = world_xy(page, *c.home, 0.0015)
-    wait_for(lambda: math.dist(node_xy(page, "/ws/tool_grab"), home) < 3, 5, "the tool drawn home")
+    wait_for(lambda: math.dist(node_xy(page, "/ws/tool/grab"), home) < 3, 5, "the tool drawn home")
     drag(page, home, world_xy(page, 0.03, 0.0, 0.0015), steps=10, hold=0.2)
     wait_for(lambda: view(tab).compare.status == "cancelled", 10, "cancelled")
     v = view(tab)

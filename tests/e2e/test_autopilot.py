@@ -31,7 +31,7 @@ def test_autopilot_runs_a_trial_and_a_drag_takes_over(browser, demo):
     home = view(tab).centre
     wait_for(lambda: math.dist(tab.session.snapshot().sample.p, home) < 0.005, 10, "home")
     # A drag: the human takes the handle, the autopilot goes off (also on the page).
-    drag(page, node_xy(page, "/ws/tool_grab"), world_xy(page, 0.03, 0.0, 0.0015), hold=0.2)
+    drag(page, node_xy(page, "/ws/tool/grab"), world_xy(page, 0.03, 0.0, 0.0015), hold=0.2)
     wait_for(lambda: not view(tab).autopilot, 10, "the autopilot off")
     wait_for(lambda: not checkbox.is_checked(), 10, "the checkbox cleared")
     wait_for(lambda: not view(tab).hand.gripping, 5, "the release")

@@ -19,7 +19,7 @@ def test_drag_is_the_human_force(browser, demo):
     page, tab = open_tab(browser, demo)
     samples = []
     tab.session.add_listener(samples.extend)
-    start = node_xy(page, "/ws/tool_grab")
+    start = node_xy(page, "/ws/tool/grab")
     goal = world_xy(page, 0.0, 0.05, 0.0015)  # 5 cm toward the top target
     assert math.dist(start, goal) > 40  # the drag spans many pixels
     drag(page, start, goal, steps=20, step_s=0.05, hold=0.4)
@@ -64,7 +64,7 @@ def test_positioning_trial_by_dragging_onto_the_target(browser, demo):
     assert beeps and int(beeps[-1]) >= 3  # 3, 2, 1 (and go): one <audio autoplay> each
     v = view(tab)
     tx, ty = v.targets[v.target]
-    drag(page, node_xy(page, "/ws/tool_grab"), world_xy(page, tx, ty, 0.0015), hold=0.3)
+    drag(page, node_xy(page, "/ws/tool/grab"), world_xy(page, tx, ty, 0.0015), hold=0.3)
     wait_for(lambda: tab.page.results.rows, 20, "a result row")
     row = tab.page.results.rows[0]
     assert row.task == "positioning" and row.setting == "C2" and row.target == v.target
@@ -79,7 +79,7 @@ def test_second_tab_gets_an_independent_session(browser, demo):
     page1.get_by_role("button", name="C5", exact=True).click()
     wait_for(lambda: tab1.session.call(lambda w: w.setting.name) == "C5", 10, "C5 in tab 1")
     assert tab2.session.call(lambda w: w.setting.name) == "C2"
-    drag(page2, node_xy(page2, "/ws/tool_grab"), world_xy(page2, 0.04, 0.0, 0.0015), hold=0.2)
+    drag(page2, node_xy(page2, "/ws/tool/grab"), world_xy(page2, 0.04, 0.0, 0.0015), hold=0.2)
     wait_for(lambda: tab2.session.snapshot().sample.px > 0.02, 5, "tab 2's tool moved")
     assert abs(tab1.session.snapshot().sample.px) < 0.002
     page1.close()

@@ -15,7 +15,7 @@ pytestmark = pytest.mark.browser
 def test_drag_released_outside_the_canvas_lets_go(browser, demo):
     page, tab = open_tab(browser, demo)
     # From the tool into the control panel on the right, released there.
-    drag(page, node_xy(page, "/ws/tool_grab"), (700, 300), steps=15, hold=0.2)
+    drag(page, node_xy(page, "/ws/tool/grab"), (700, 300), steps=15, hold=0.2)
     wait_for(lambda: not view(tab).hand.gripping, 5, "the release")
     time.sleep(0.2)
     s = tab.session.snapshot().sample
@@ -25,7 +25,7 @@ def test_drag_released_outside_the_canvas_lets_go(browser, demo):
 def test_tab_closed_mid_drag_frees_it_and_the_other_tab_runs_on(browser, demo):
     page1, tab1 = open_tab(browser, demo)
     page2, tab2 = open_tab(browser, demo)
-    x, y = node_xy(page1, "/ws/tool_grab")
+    x, y = node_xy(page1, "/ws/tool/grab")
     page1.mouse.move(x, y)
     page1.mouse.down()
     for i in range(1, 8):

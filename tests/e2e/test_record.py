@@ -51,7 +51,7 @@ def test_record_toggle_writes_this_tabs_session_to_its_own_rrd(browser, recordin
     wait_for(lambda: tab.session.call(lambda w: w.setting.name) == "C3", 10, "C3")
     page.get_by_role("button", name="Start trial").click()
     wait_for(lambda: view(tab).phase == "reach", 10, "the start beep")
-    drag(page, node_xy(page, "/ws/tool_grab"), world_xy(page, 0.0, 0.02, 0.0015), hold=0.2)
+    drag(page, node_xy(page, "/ws/tool/grab"), world_xy(page, 0.0, 0.02, 0.0015), hold=0.2)
     time.sleep(0.5)
 
     box.click()

@@ -22,7 +22,7 @@ from tests.support.workers import collect_output, front_port, stats, worker
 
 pytestmark = pytest.mark.browser
 
-NODES = ["/ws/tool_grab", "/ws/tool"]
+NODES = ["/ws/tool/grab", "/ws/tool"]
 
 
 def _port_of(page) -> int:
@@ -62,7 +62,7 @@ def test_two_tabs_land_on_two_workers_both_run_and_sigterm_closes_both_recording
         assert {p1, p2} == {w["port"] for w in stats(port)["workers"]}
         for page, goal_x in ((page1, 0.04), (page2, -0.04)):  # each tool dragged 4 cm
             page.bring_to_front()
-            drag(page, node_xy(page, "/ws/tool_grab"), world_xy(page, goal_x, 0.0, 0.0015),
+            drag(page, node_xy(page, "/ws/tool/grab"), world_xy(page, goal_x, 0.0, 0.0015),
                  hold=0.3)  # fmt: skip
         links = []
         for page in (page1, page2):  # each worker's own rerun viewer, linked from its tab

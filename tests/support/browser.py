@@ -120,7 +120,7 @@ def open_tab(browser, demo):
         return None
 
     tab = wait_for(new_tab, 60, "a session for the new tab")
-    wait_ready(page, ["/ws/tool_grab", "/ws/tool"])
+    wait_ready(page, ["/ws/tool/grab", "/ws/tool"])
     wait_for(lambda: tab.page._world_key is not None, 10, "the first refresh")
     return page, tab
 

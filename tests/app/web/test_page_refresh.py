@@ -52,6 +52,19 @@ def test_sent_compares_tuples_and_arrays_by_their_numbers():
     assert sent.set(node, "position", np.zeros(3))  # an array after a tuple
 
 
+def test_sent_exact_sends_a_flag_or_text_once_until_it_changes_or_is_forgotten():
+    node = type("Node", (), {"name": "/n"})()
+    sent = Sent()
+    assert sent.exact(node, "visible", True) and node.visible is True
+    assert not sent.exact(node, "visible", True)  # unchanged: not set again
+    node.visible = "touched"
+    assert not sent.exact(node, "visible", True) and node.visible == "touched"
+    assert sent.exact(node, "visible", False) and node.visible is False
+    assert sent.exact(node, "text", "e x10") and not sent.exact(node, "text", "e x10")
+    sent.forget()
+    assert sent.exact(node, "visible", False)  # sent again after forget
+
+
 def test_every_lets_a_call_through_once_a_period_of_the_wall_time_given():
     every = Every(0.1)
     walls = [0.0, 0.03, 0.06, 0.095, 0.12, 0.2, 0.21]
@@ -142,8 +155,11 @@ def test_an_unchanged_snapshot_sends_nothing_and_a_tiny_move_is_skipped(client, 
     ws.draw_state(_moved(snap, 3 * SEND_TOL), snap.view, forces=True, trail=True)
     moved = {(type(m).__name__, m.name) for m in sent_messages}
     assert ("SetPositionMessage", "/ws/tool") in moved
-    assert ("SetPositionMessage", "/ws/tool_grab") in moved
+    assert all(m.name != "/ws/tool/grab" for m in sent_messages)  # its pad: a child, no message
     assert all(m.name != "/ws/p_d" for m in sent_messages)  # what did not move stays
+    sent_messages.clear()
+    ws.draw_state(_moved(snap, 6 * SEND_TOL), snap.view, forces=True, trail=True)
+    assert not any(type(m).__name__ == "SetSceneNodeVisibilityMessage" for m in sent_messages)
 
 
 def test_the_workspace_updates_its_nodes_never_re_creates_them(client, sent_messages):
@@ -166,7 +182,8 @@ def test_the_workspace_updates_its_nodes_never_re_creates_them(client, sent_mess
         "SetSceneNodeVisibilityMessage",
     }
     per_draw = len(sent_messages) / 10
-    assert per_draw <= 10, f"{per_draw} messages per redraw"  # 13 before nodes were merged
+    assert per_draw <= 9.5, f"{per_draw} messages per redraw"  # 13 before nodes were merged, 10
+    # before the tool's pad became its child
 
 
 def test_the_trail_is_redrawn_at_its_own_rate_of_the_wall_time(client, sent_messages):
