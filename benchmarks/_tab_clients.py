@@ -90,6 +90,7 @@ class TabCounts:
     bytes: int = 0
     drags: int = 0
     error: str | None = None
+    stage: str = "redirect"  # how far it got: redirect, connect, page (built), drag
     first_message: float | None = None  # monotonic time
     gaps: list[float] = field(default_factory=list)  # receive gaps > 0.25 s while dragging
     owner: asyncio.Future | None = None  # resolves to the drag owner
@@ -116,7 +117,7 @@ async def _receive(ws, counts: TabCounts) -> None:
 
 async def _tab(i: int, url: str, start_drag: float, end: float, counts: TabCounts) -> None:
     page = await asyncio.to_thread(page_of, url)
-    counts.page = page
+    counts.page, counts.stage = page, "connect"
     parts = urllib.parse.urlsplit(page)
     origin = f"{parts.scheme}://{parts.netloc}"
     ws_url = urllib.parse.urlunsplit(("ws", parts.netloc, parts.path or "/", parts.query, ""))
@@ -127,11 +128,13 @@ async def _tab(i: int, url: str, start_drag: float, end: float, counts: TabCount
         max_size=None,
         open_timeout=30,
     ) as ws:
+        counts.stage = "page"
         await ws.send(msgspec.msgpack.encode(CAMERA))
         counts.owner = asyncio.get_running_loop().create_future()
         reader = asyncio.create_task(_receive(ws, counts))
         owner = await asyncio.wait_for(counts.owner, 90)  # the page is built
         await asyncio.sleep(max(0.0, start_drag - time.monotonic()))
+        counts.stage = "drag"
         await ws.send(drag_message("start", 0.0, 0.0, owner))
         k, period, x, y = 0, 1.0 / DRAG_HZ, 0.0, 0.0
         t0 = time.monotonic()
@@ -160,7 +163,7 @@ async def _run(url: str, n: int, drag_after: float, seconds: float, stagger: flo
         try:
             await task
         except Exception as exc:
-            c.error = f"{type(exc).__name__}: {exc}"
+            c.error = f"{type(exc).__name__} at {c.stage}: {exc}"
     return counts
 
 

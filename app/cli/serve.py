@@ -97,11 +97,10 @@ def run(args: argparse.Namespace) -> int:
 def _serve_stats(server: DemoServer, limits: Limits) -> None:
     """/stats.json on the one server (as the front of --workers N serves it)."""
     from app.web.front_page import STATS_PATH, stats_route
-    from app.web.load_report import LoadReporter, one_server_stats
+    from app.web.load_report import one_server_stats
 
-    reporter = LoadReporter(server)
     server.door.routes[STATS_PATH] = stats_route(
-        server.door, lambda last: one_server_stats(reporter, limits.max_sessions, last)
+        server.door, lambda last: one_server_stats(server, limits.max_sessions, last)
     )
 
 

@@ -1,7 +1,6 @@
 """What one `DemoServer` reports about its load: its sessions and their timing.
 
-`LoadReporter(server)` counts the clients that connect (a connect callback).
-`report(last)` is what `/stats.json` shows of this server: the port, pid,
+`load_report(server, last)` is what `/stats.json` shows of this server: the port, pid,
 session count and, per session, its `SessionStats` fields plus `lag_p99`
 (`Session.lag_percentile(99, last)`: over the batches of the last `last` s
 of wall time when given, else over the session's last 12000 batches, 60 s
@@ -32,41 +31,32 @@ def session_stats(tab_id: int, session: object, last: float | None) -> dict:
     return {"tab": tab_id, **{k: _finite(v) for k, v in st.items()}}
 
 
-class LoadReporter:
-    """The load of one `app.web.server.DemoServer`, for its parent or its /stats.json."""
-
-    def __init__(self, server: object) -> None:
-        self.server = server
-        self.connects = 0  # clients seen connecting (settles the front's pending redirects)
-        server.viser.on_client_connect(self._count)
-
-    async def _count(self, client) -> None:
-        self.connects += 1
-
-    def report(self, last: float | None = None) -> dict[str, object]:
-        """port, pid, n_sessions, connects, addresses (of the sessions), sessions (per tab)."""
-        server = self.server
-        tabs = list(server.tabs.items())
-        sessions = []
-        for cid, tab in tabs:
-            try:
-                sessions.append(session_stats(cid, tab.session, last))
-            except Exception:  # a tab closing meanwhile
-                continue
-        return {
-            "port": server.port,
-            "pid": os.getpid(),
-            "n_sessions": len(tabs),
-            "connects": self.connects,
-            "addresses": list(server.addresses.values()),
-            "sessions": sessions,
-        }
+def load_report(server, last: float | None = None) -> dict[str, object]:
+    """One `DemoServer`'s load: port, pid, n_sessions (slots taken, tabs still starting
+    included), connects (tabs admitted or refused: each settles one of the front's
+    pending redirects), addresses (of the sessions), sessions (per started tab)."""
+    with server.lock:  # the slots and the settled count of one moment
+        addresses, settled = list(server.addresses.values()), server.settled
+    sessions = []
+    for cid, tab in list(server.tabs.items()):
+        try:
+            sessions.append(session_stats(cid, tab.session, last))
+        except Exception:  # a tab closing meanwhile
+            continue
+    return {
+        "port": server.port,
+        "pid": os.getpid(),
+        "n_sessions": len(addresses),
+        "connects": settled,
+        "addresses": addresses,
+        "sessions": sessions,
+    }
 
 
-def one_server_stats(reporter: LoadReporter, max_sessions: int, last: float | None) -> dict:
+def one_server_stats(server, max_sessions: int, last: float | None) -> dict:
     """/stats.json of `serve --workers 1`: the format of `app.web.workers.WorkerPool.stats`,
     its one worker being this process."""
-    r = reporter.report(last)
+    r = load_report(server, last)
     worker = {
         "worker": 1,
         "state": "ready",

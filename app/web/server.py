@@ -105,6 +105,7 @@ class DemoServer:
         quiet_serving()
         self.tabs: dict[int, TabApp] = {}
         self.addresses: dict[int, str | None] = {}  # client id -> address, per admitted session
+        self.settled = 0  # tabs admitted or refused so far (each under the lock, with addresses)
         self.refused: dict[int, str] = {}  # client id -> why it got no session
         self.errors: list[str] = []  # page refresh tracebacks of all tabs (for tests)
         self.session_hooks: list[Callable[[TabApp], None]] = []
@@ -173,6 +174,7 @@ class DemoServer:
                 self.addresses[cid] = address  # the slot is taken from now on
             else:
                 self.refused[cid] = reason
+            self.settled += 1
         if reason is not None:
             log.warning("tab %s from %s: no session: %s", cid, address, reason)
             tell(client, f"**{reason[0].upper()}{reason[1:]}.** This tab gets no session; "

@@ -7,7 +7,7 @@ session limit), gives its tabs their own file names (`record_path`,
 multiprocessing Connection):
 
     {"type": "ready" | "report" | "stats", "worker": k, "generation": g,
-     **app.web.load_report.LoadReporter.report()}
+     **app.web.load_report.load_report(server)}
 
 once it serves ("ready"), then every `REPORT_PERIOD` ("report") and in answer
 to the parent's {"type": "stats", "id": i, "last": S} (with that "id"); or
@@ -94,8 +94,6 @@ class _Worker:
     """The running worker: its server, its hooks, its reports."""
 
     def __init__(self, spec: WorkerSpec, server: DemoServer, conn) -> None:
-        from app.web.load_report import LoadReporter
-
         self.spec, self.server, self.conn = spec, server, conn
         self._send_lock = threading.Lock()  # reports (main thread) and answers (reader)
         self.close_telemetry = None
@@ -106,7 +104,6 @@ class _Worker:
             self.close_telemetry = attach_to_server(
                 server, SimpleNamespace(record=record, rerun=spec.rerun)
             )
-        self.load = LoadReporter(server)
         server.session_hooks.append(self._name_toggle)
         server.viser.on_client_connect(self._on_connect)
 
@@ -140,12 +137,14 @@ class _Worker:
             time.sleep(0.1)
 
     def send(self, kind: str = "report", last: float | None = None, **extra: object) -> None:
-        """Send the parent this worker's load (`LoadReporter.report`) as a `kind` message."""
+        """Send the parent this worker's load (`load_report`) as a `kind` message."""
+        from app.web.load_report import load_report
+
         message = {
             "type": kind,
             "worker": self.spec.number,
             "generation": self.spec.generation,
-            **self.load.report(last),
+            **load_report(self.server, last),
             **extra,
         }
         with self._send_lock:

@@ -126,7 +126,8 @@ def test_workers_1_has_stats_json_in_the_format_of_n_workers():
         ws = connect(port)
         try:
             become_a_tab(ws)
-            until(lambda: drain(ws, 0.05) or stats(port)["n_sessions"] == 1, 30, "a session")
+            until(lambda: drain(ws, 0.05) or len(stats(port)["workers"][0]["sessions"]) == 1, 30,
+                  "a started session")  # fmt: skip
             drain(ws, 0.5)
             now = stats(port, last=0.4)
             assert set(now) == TOP_KEYS and now["last_s"] == 0.4

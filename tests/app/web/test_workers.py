@@ -76,6 +76,26 @@ def test_a_pending_redirect_settles_when_it_connects_or_after_a_while():
     assert load.load == 1 and not load.pending
 
 
+def test_a_tab_still_starting_counts_against_its_worker_once_it_settles_a_redirect():
+    import threading
+    from types import SimpleNamespace
+
+    from app.web.load_report import load_report
+
+    # A worker has admitted one tab (its slot is taken) whose page is still being built
+    # (no TabApp yet), and refused another: two redirects settled, one session.
+    server = SimpleNamespace(lock=threading.Lock(), addresses={7: "10.0.0.2"}, settled=2,
+                             tabs={}, port=8081)  # fmt: skip
+    r = load_report(server)
+    assert (r["n_sessions"], r["connects"], r["addresses"], r["sessions"]) == (
+        1, 2, ["10.0.0.2"], [])  # fmt: skip
+    load = Load(1, share=2)
+    load.report(0, [], 0, 0.0)
+    load.pending.extend([(0.0, "10.0.0.2"), (0.1, "10.0.0.3"), (0.2, "10.0.0.4")])
+    load.report(r["n_sessions"], r["addresses"], r["connects"], 0.5)
+    assert load.load == 2 and not load.open(0.5)  # the starting tab + the unsettled redirect
+
+
 def test_no_tab_for_a_worker_that_is_not_ready_silent_or_at_its_share():
     b = Balancer(Limits(max_sessions=4, max_per_address=4), [2, 2])
     assert b.choose("a", 0.0) == (None, "no worker is ready (starting or restarting)")
@@ -224,7 +244,8 @@ def _tab_on_a_worker(port: int):
 
 
 def _sessions(stats: dict) -> dict[int, int]:
-    return {w["port"]: w["n_sessions"] for w in stats["workers"]}
+    """Per worker port, its started sessions (n_sessions also counts tabs starting)."""
+    return {w["port"]: len(w["sessions"]) for w in stats["workers"]}
 
 
 def test_tabs_land_on_different_workers_and_a_killed_worker_is_reported_and_restarted():
