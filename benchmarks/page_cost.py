@@ -58,23 +58,26 @@ MEASURES = ("drag", "hover", "latency idle", "latency streaming")
 
 # --------------------------------------------------------------------- the browser side
 
-READY = """(names) => {
+READY = """([grabs, probe]) => {
   const m = window.__viserMutable;
-  if (!m || !m.canvas || !m.camera) return false;
-  for (const n of names) if (m.nodeRefFromName[n] === undefined) return false;
-  return getComputedStyle(m.canvas).opacity === '1';
+  if (!m || !m.canvas || !m.camera || m.nodeRefFromName[probe] === undefined) return false;
+  const grab = grabs.find((n) => m.nodeRefFromName[n] !== undefined);
+  return getComputedStyle(m.canvas).opacity === '1' && grab !== undefined ? grab : false;
 }"""
+# Our page's drag pad, and its name before it became a child of the tool (older --repo).
+OUR_PADS = ["/ws/tool/grab", "/ws/tool_grab"]
 
 
-def open_page(ctx, child: Child, grab: str, dpr: float):
+def open_page(ctx, child: Child, grabs: list[str], dpr: float):
+    """The page of `child`, built, and the name of its node to drag (the first of grabs)."""
     page = ctx.new_page()
     sep = "&" if "?" in child.url else "?"
     page.goto(f"{child.url}{sep}fixedDpr={dpr:g}")
     if child.ask("tab") != ["ok"]:
         raise RuntimeError(f"{child.kind}: no client with a camera within 60 s")
-    page.wait_for_function(READY, arg=[grab, PROBE], timeout=60_000)
+    grab = page.wait_for_function(READY, arg=[grabs, PROBE], timeout=60_000).json_value()
     time.sleep(1.0)  # the first frames, fonts and plots
-    return page
+    return page, grab
 
 
 def moves(page, start, n: int, step: float, drag: bool) -> float:
@@ -114,8 +117,7 @@ def latency(page, child: Child, n: int, base: float) -> float:
 
 
 def measure(ctx, child: Child, args, r: int) -> dict[str, float]:
-    grab = "/ws/tool/grab" if child.kind == "ours" else BARE_DISC
-    page = open_page(ctx, child, grab, args.dpr)
+    page, grab = open_page(ctx, child, OUR_PADS if child.kind == "ours" else [BARE_DISC], args.dpr)
     try:
         out = {}
         xy = page.evaluate(PROJECT, grab)
