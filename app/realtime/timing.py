@@ -50,7 +50,7 @@ class Timing:
         self._n_lags = 0
         self._rtf_marks: collections.deque[tuple[float, float]] = collections.deque()
 
-    def record_batch(self, steps: int, lag: float, *, stalled: bool, now: float = 0.0) -> None:
+    def record_batch(self, steps: int, lag: float, *, stalled: bool, now: float) -> None:
         """One batch of `steps` steps that started `lag` s behind at wall time `now`
         (s; a stall if stalled)."""
         self.steps += steps

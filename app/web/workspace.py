@@ -240,7 +240,6 @@ class Workspace:
 
     def _draw_tool(self, s, v: WorldView, forces: bool, e_gain: float) -> None:
         """The tool, the desired position, the proxy and the coupling."""
-        put = self.sent.set
         put, show = self.sent.set, self.sent.exact
         put(self.n_tool, "position", (s.px, s.py, Z_TOOL))
         put(self.n_pd, "position", (s.pdx, s.pdy, 0.001))
