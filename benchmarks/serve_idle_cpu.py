@@ -5,7 +5,7 @@
 One headless browser tab connected, nobody dragging. The server process's
 CPU time (all its threads: session, refresh, viser) over wall time, in % of
 one core. The browser runs in its own processes and is not counted.
-Target in the issue: <= 10 % of one core.
+Target in the issue (classroom scale): <= 3 % of one core.
 """
 
 from __future__ import annotations
