@@ -102,7 +102,12 @@ def test_a_killed_worker_is_reported_the_other_serves_on_and_its_tab_hears_why(b
         _stepping(port, p1, before + 1.0)  # the other worker's tab runs on
         page2.bring_to_front()  # viser retries its websocket while the page has focus
         note = page2.get_by_text("The worker serving this tab stopped; this is a fresh session")
-        note.first.wait_for(timeout=120_000)
+        try:
+            note.first.wait_for(timeout=120_000)
+        except Exception as exc:  # say what the server saw, for a failure on a loaded machine
+            state = worker(port, killed["worker"])
+            raise AssertionError(f"no note on the reconnected tab; worker {state}; "
+                                 f"serve said: {lines[-15:]}") from exc  # fmt: skip
         back = worker(port, killed["worker"])
         assert back["state"] == "ready" and back["port"] == p2 and back["restarts"] == 1
         assert back["last_exit"]["code"] == -9
