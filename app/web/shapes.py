@@ -143,8 +143,9 @@ def simplify(xy: np.ndarray, tol: float = CHORD_TOL, passes: int = 8) -> np.ndar
     its neighbours (never two neighbours at once), tol_k growing as 2^k with the
     spans and summing to tol over the passes; a point dropped stays within the
     sum of the later tolerances of the final path (the distance to a segment is
-    convex). Vectorized on x and y apart (one small array op costs about as much
-    as a hundred elements of it): about 0.2 ms for a 400-point trail here."""
+    convex). Vectorized on x and y apart, with few array operations (each costs a
+    few microseconds whatever its length): about half the time of the same on
+    (n, 2) arrays, 0.5 ms for a 400-point trail on the slower build machine."""
     keep = np.arange(len(xy))
     x, y = np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1])
     shares = 2.0 ** np.arange(passes) / (2.0**passes - 1)
@@ -161,9 +162,9 @@ def simplify(xy: np.ndarray, tol: float = CHORD_TOL, passes: int = 8) -> np.ndar
         near = ox * ox + oy * oy < (tol * shares[k]) ** 2
         near[1 - k % 2 :: 2] = False
         if near.any():
-            drop = np.ones(len(keep), bool)
-            drop[1:-1] = ~near
-            keep = keep[drop]
+            stay = np.ones(len(keep), bool)
+            stay[1:-1] = ~near
+            keep = keep[stay]
     return keep
 
 
