@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import socket
 import subprocess
 import sys
 import threading
@@ -33,6 +32,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from app.telemetry.viewer import free_port  # noqa: E402
 from benchmarks._tab_clients import TOOL_PAD, run_tabs  # noqa: E402
 from benchmarks.serve_sessions import STAGGER, cpu_seconds  # noqa: E402
 
@@ -78,15 +78,9 @@ def serve(port: int, k: int) -> None:
         time.sleep(max(0.0, t0 + frame / FRAME_HZ - time.perf_counter()))
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def run(k: int, n: int, seconds: float) -> dict:
     """Server CPU (fraction of a core) and what a tab received, n tabs, K messages."""
-    port = _free_port()
+    port = free_port()
     proc = subprocess.Popen([sys.executable, os.path.abspath(__file__), "--serve", str(port),
                              str(k)], stdout=subprocess.PIPE, text=True)  # fmt: skip
     try:
