@@ -1,7 +1,7 @@
 """Lightweight tabs for the benchmarks: websocket clients speaking viser's protocol.
 
 A tab here does what a browser tab does to the server, without a browser:
-it asks the URL the README prints for its page (following the front
+it asks the URL `serve` prints for its page (following the front
 server's redirect to a worker, if any), opens the page's websocket, sends
 one camera message (viser then counts it as connected: a session starts),
 reads every message the server sends, and drags the tool: a drag start on

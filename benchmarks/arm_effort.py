@@ -12,7 +12,7 @@ stiffness per newton along the force and its spread over force directions,
 at three postures of the hand in front of the body.
 
 Then each candidate (parameters fixed from the literature first, see the
-README's arm table; "co-contracted": every participant at the top of the
+the arm table of docs/person.md; "co-contracted": every participant at the top of the
 measured range, c = 1, as accuracy demands raise co-contraction, Gribble et
 al. 2003) against the criteria written before any comparison:
 1. Device A, Experiment I, no guidance (C0): the unguided reaches complete

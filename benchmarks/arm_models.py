@@ -12,7 +12,7 @@ corrections), the mean T (s) and the timeouts. What people are known to do
 (the criteria, fixed before any run): unguided reaches nearly straight with a
 small overshoot and corrective sub-movements; with H too small they
 overshoot, as the robot pulls on while they decelerate (the paper's account).
-Figures, not verdicts: the README says which candidate is the default, and why.
+Figures, not verdicts: docs/person.md says which candidate is the default, and why.
 """
 
 from __future__ import annotations

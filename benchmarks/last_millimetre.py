@@ -5,7 +5,7 @@
 Each candidate is a structure of `scenes.participant.VirtualParticipant` (`feel`:
 the grip feels the handle in the fine corrections; `planned_push`: the learned
 friction force in full along every planned motion), with every number fixed
-from its source beforehand (README, "The last millimetre"). The criteria,
+from its source beforehand (docs/person.md, "The last millimetre"). The criteria,
 written before any candidate was compared:
 1. Exp. I: every measured trial completes (0 timeouts at 20 s) for the paper's
    cohort (8 participants, the whole protocol) at each seed.

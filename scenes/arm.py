@@ -42,7 +42,7 @@ order), and
 k_0, b_0 are the resting values (`stiffness`, `damping`), kappa
 (`effort_stiffness`, 1/m) the endpoint stiffness added per newton, beta
 (`effort_damping`, s) the damping added per N/m of it. Sources and ranges:
-`EFFORT_RANGES` and the README. A released arm relaxes (F = 0).
+`EFFORT_RANGES` and docs/person.md. A released arm relaxes (F = 0).
 
 `rigid=True` is the limiting case k_a -> infinity (the former kinematic
 hand): x = r, x' = r', and only the grip is compliant.

@@ -12,7 +12,7 @@ from controllers._common import check_fields
 
 @dataclass(frozen=True)
 class ArmParams:
-    """One arm and grip. Ranges and sources: `ARM_RANGES` and the README."""
+    """One arm and grip. Ranges and sources: `ARM_RANGES` and docs/person.md."""
 
     mass: float = 1.5  # endpoint inertia m_a, kg
     stiffness: float = 400.0  # endpoint stiffness at rest k_0, N/m
@@ -83,7 +83,7 @@ ARM_RANGES: dict[str, tuple[float, float, str, str]] = {
 
 # name -> (low, high, unit, source) of how the arm's impedance follows its
 # effort and what it has learned of the load. The defaults (`ArmParams`) are
-# fixed from these before any setting was compared (README, "The arm").
+# fixed from these before any setting was compared (docs/person.md, "The arm").
 EFFORT_RANGES: dict[str, tuple[float, float, str, str]] = {
     "effort_stiffness": (
         5.0,
@@ -129,9 +129,9 @@ GRIPS: dict[str, dict[str, float]] = {
 COCONTRACTION = {"relaxed": 0.0, "normal": 0.5, "stiff": 1.0}
 ARM_PRESETS = ("relaxed", "normal", "stiff", "rigid")
 # The default model of a person: whether the arm has the feed-forward internal
-# model. Chosen by how each candidate reaches (README, "The arm").
+# model. Chosen by how each candidate reaches (docs/person.md, "The arm").
 DEFAULT_FEEDFORWARD = True
-# The page's arm per device (README, "The interactive demonstrator"): on B a
+# The page's arm per device (docs/person.md, "The page's arm"): on B a
 # comfortable drag with a visible 1 N push; on A the firm, co-contracted grip
 # of a 0.5 mm tolerance on a heavy, sticky handle (Gribble et al. 2003).
 PAGE_ARMS: dict[str, str] = {"A": "stiff", "B": "normal"}

@@ -1,4 +1,4 @@
-"""What the grip feels of the handle during a fine correction (README, "The last millimetre").
+"""What the grip feels of the handle during a fine correction (docs/person.md, "The last millimetre").
 
 Through the arm's long-latency feedback the person feels the handle's position tau_p
 late (`ParticipantParams.proprioceptive_delay`, 50-100 ms: Pruszynski & Scott 2012;

@@ -1,5 +1,5 @@
 """Fitts' law for a stylus: the time a person takes to point at a target, the yardstick
-of the virtual participant's unguided reaches on device B (README, "The last millimetre").
+of the virtual participant's unguided reaches on device B (docs/person.md, "The last millimetre").
 
     MT = a + b ID,   ID = log2(A / W + 1)   (the Shannon form, MacKenzie 1992)
 

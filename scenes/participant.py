@@ -97,7 +97,7 @@ V_REF = 0.1
 ID_REF = math.log2(2 * 0.10 / 0.005)
 # Noise is drawn in blocks of this many samples (cheap per step).
 _NOISE_BLOCK = 4096
-# The default model of a person, chosen by the criteria (README, "The last millimetre"):
+# The default model of a person, chosen by the criteria (docs/person.md, "The last millimetre"):
 # the grip feels the handle, and the learned friction is pushed along every plan.
 DEFAULT_FEEL = DEFAULT_PLANNED_PUSH = True
 

@@ -76,7 +76,7 @@ def _add_limit_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-sessions", type=_count, default=None, metavar="N",
                    help=f"sessions at once, over all workers (default {SESSIONS_PER_WORKER} per "
                    f"worker, at least {DEFAULT_MAX_SESSIONS}: {here} here with one worker per "
-                   "core; from benchmarks/serve_sessions.py, see README)")  # fmt: skip
+                   "core; from benchmarks/serve_sessions.py, see docs/serving.md)")  # fmt: skip
     p.add_argument("--max-sessions-per-address", type=_count, default=DEFAULT_MAX_PER_ADDRESS,
                    metavar="N", help="sessions from one client address, over all workers "
                    f"(default {DEFAULT_MAX_PER_ADDRESS})")  # fmt: skip

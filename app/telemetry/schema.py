@@ -1,4 +1,4 @@
-"""The recording schema (Contract 3 of the design, documented in the README).
+"""The recording schema (Contract 3 of the design, documented in docs/recordings.md).
 
     timeline `sim_time` (duration, integer ns = round(t * 1e9))
     signals/p, p_d, p_s, e, f, h   rr.Scalars [x, y], every sample, SI units

@@ -1,5 +1,5 @@
 """The person who can work the five-bar: effort stiffness and the learned friction, in
-real pymunk worlds (the criteria of the README's "The arm" that hold; see its table)."""
+real pymunk worlds (the criteria of docs/person.md's "The arm" that hold; see its table)."""
 
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ def test_a_5cm_pointer_move_takes_the_device_A_tool_most_of_the_way_within_a_sec
 
 @pytest.mark.parametrize("direction", DIRECTIONS)
 def test_the_resting_arm_cannot_and_stiffening_alone_does_not_get_most_of_the_way(direction):
-    """The candidates that fail criterion 2 (README): the resting arm of main, and the
+    """The candidates that fail criterion 2 (docs/person.md): the resting arm of main, and the
     arm that stiffens with its effort but has not learned the handle."""
     base = arm_preset(PAGE_ARMS["A"], "A")
     resting = replace(base, effort_stiffness=0.0, learned_friction=0.0)

@@ -1,4 +1,4 @@
-"""The last millimetre in real pymunk worlds: the criteria of the README's "The last
+"""The last millimetre in real pymunk worlds: the criteria of docs/person.md's "The last
 millimetre" that the default person meets (benchmarks/last_millimetre.py runs the whole
 protocols at three seeds; these run each criterion's trials on their own)."""
 

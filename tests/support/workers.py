@@ -8,7 +8,7 @@ import subprocess
 import threading
 import urllib.parse
 
-# The keys of /stats.json (README, "Several processes"), the same for --workers 1 and N.
+# The keys of /stats.json (docs/serving.md, "Several processes"), the same for --workers 1 and N.
 TOP_KEYS = {"time", "last_s", "max_sessions", "n_sessions", "workers"}
 WORKER_KEYS = {"worker", "state", "pid", "port", "generation", "restarts", "last_exit", "fresh",
                "report_age_s", "share", "pending", "n_sessions", "sessions"}  # fmt: skip

@@ -97,7 +97,7 @@ def test_sweep_arm_preset_puts_every_participant_on_it():
 
 
 def test_the_default_cohort_overshoots_more_at_H_0_01_than_at_0_1_on_device_B():
-    """The H lesson survives the effort-following arm (README, "The arm", criterion 3):
+    """The H lesson survives the effort-following arm (docs/person.md, "The arm", criterion 3):
     the sweep's cohort (6 participants, seed 0) on device B, the default arm model."""
     rows = sweep.run_sweep("B", [0.01, 0.1], 6, 0, workers=2)
     over = {round(r["H_s"], 6): r["overshoot_mm"] for r in rows}
