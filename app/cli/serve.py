@@ -21,8 +21,12 @@ DemoServer on --port.
 
 `--class DIR` (app/lab/class_dir.py) pools every finished Take part run of
 every tab (every worker) in DIR, and `/class` shows the class's statistics
-beside the paper's, for loopback clients or with the token. The folder is
-checked before anything starts: a bad one is one line and exit 2.
+beside the paper's, the students' link and its QR code, who is running now, and the
+teacher's controls (download trials.csv, a new class): for this machine without a
+join token, else only with the teacher's token (`--teacher-token`, or a random one
+printed in the class view's link), never with the students'. The folder is
+checked before anything starts: a bad one is one line and exit 2. Beyond loopback,
+the students' link names this machine's address on its network (app/web/server/join.py).
 """
 
 from __future__ import annotations
@@ -30,15 +34,21 @@ from __future__ import annotations
 import argparse
 import contextlib
 import logging
+import ipaddress
+import re
 import signal
 import sys
 import threading
+import urllib.parse
 from collections.abc import Callable, Iterator
 
 from app.cli.paths import load_law_args
 from app.cli.serve_args import MB, cores, serve_parser
 from app.web.server.capacity import Limits, default_max_sessions
 from app.web.server.demo import DEFAULT_RECORDINGS, DemoServer
+from app.web.server.join import WILDCARDS
+
+TOKEN_CHARS = re.compile(r"[A-Za-z0-9_-]+")  # of --teacher-token (it goes in a URL as it is)
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -67,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         load_law_args(args)  # before anything starts: the pages build their menus from the table
         _check_class(args)
+        _check_teacher_token(args)
         limits = _limits(args)
         workers = _worker_count(args, limits)
         if workers > 1:
@@ -83,9 +94,9 @@ def run(args: argparse.Namespace) -> int:
     close_telemetry = attach_telemetry(server, args)
     _serve_stats(server, limits)
     if server.class_dir is not None:
-        _serve_class(server.door, server.class_dir)
+        _serve_class(server.door, server.class_dir, server.url)
     with _sigterm() as done:
-        _say_open(server.url, server.local_url, args.class_dir)
+        _say_open(server.door, server.url, server.local_url, args.class_dir)
         try:
             _wait(done)
         finally:
@@ -117,11 +128,24 @@ def _check_class(args: argparse.Namespace) -> None:
         args.class_dir = str(folder)
 
 
-def _serve_class(door, class_dir) -> None:
-    """/class: the class's statistics beside the paper's (app/web/server/class_view.py)."""
-    from app.web.server.routes import CLASS_PATH, class_route
+def _check_teacher_token(args: argparse.Namespace) -> None:
+    """--teacher-token: with --class, URL-safe, not the students' --token (ValueError)."""
+    t = args.teacher_token
+    if t is None:
+        return
+    if args.class_dir is None:
+        raise ValueError("--teacher-token is the class view's: it needs --class DIR")
+    if not TOKEN_CHARS.fullmatch(t):
+        raise ValueError(f"--teacher-token must be letters, digits, - and _, got {t!r}")
+    if t == args.token:
+        raise ValueError("--teacher-token must differ from --token (the students' token)")
 
-    door.routes[CLASS_PATH] = class_route(door, class_dir)
+
+def _serve_class(door, class_dir, join_url: str) -> None:
+    """/class and the teacher's controls (app/web/server/class_view.py, routes.py)."""
+    from app.web.server.routes import serve_class
+
+    serve_class(door, class_dir, join_url)
 
 
 def _limits(args: argparse.Namespace) -> Limits:
@@ -162,6 +186,7 @@ def _server_kwargs(args: argparse.Namespace, limits: Limits) -> dict:
         "recordings_budget_bytes": round(args.recordings_budget_mb * MB),
         "class_dir": args.class_dir,
         "class_experiment": args.class_experiment,
+        "teacher_token": args.teacher_token,
     }
 
 
@@ -181,7 +206,7 @@ def _serve_workers(args: argparse.Namespace, limits: Limits, n: int) -> int:
         try:
             print(f"haptic-guide: {n} workers on ports {', '.join(map(str, system.ports))}",
                   flush=True)  # fmt: skip
-            _say_open(system.url, system.local_url, args.class_dir)
+            _say_open(system.front.door, system.url, system.local_url, args.class_dir)
             status = _wait(done, system.exhausted)
         finally:
             system.stop()
@@ -194,16 +219,38 @@ def _error(exc: Exception) -> int:
     return 2
 
 
-def _say_open(url: str, local_url: str, class_dir: str | None = None) -> None:
+def _say_open(door, url: str, local_url: str, class_dir: str | None = None) -> None:
     print(f"haptic-guide: open {url} in a browser (Ctrl-C to stop)", flush=True)
     if url != local_url:
         print(f"haptic-guide: on this machine: {local_url}", flush=True)
+    if not door.loopback:
+        print(f"haptic-guide: the students' link: {url}", flush=True)
+        host = urllib.parse.urlsplit(url).hostname or ""
+        if door.host in WILDCARDS and not _is_address(host):
+            print(f"haptic-guide: no network address found: the link names this machine "
+                  f"({host}); the students' devices must know that name", flush=True)  # fmt: skip
     if class_dir is not None:  # the teacher's view, not linked from the students' page
-        from app.web.server.routes import CLASS_PATH
+        print(f"haptic-guide: the class ({class_dir}): {class_view_url(door, url, local_url)}",
+              flush=True)  # fmt: skip
 
-        base, _, query = local_url.partition("?")
-        view = base.rstrip("/") + CLASS_PATH + (f"?{query}" if query else "")
-        print(f"haptic-guide: the class ({class_dir}): {view}", flush=True)
+
+def class_view_url(door, url: str, local_url: str) -> str:
+    """The teacher's link to /class: with the teacher's token at the students' address,
+    or (no join token) on this machine."""
+    from app.web.server.routes import CLASS_PATH
+
+    if door.token is None:
+        return local_url.partition("?")[0].rstrip("/") + CLASS_PATH
+    base = url.partition("?")[0].rstrip("/")
+    return f"{base}{CLASS_PATH}?token={door.teacher_token}"
+
+
+def _is_address(host: str) -> bool:
+    try:
+        ipaddress.ip_address(host)
+    except ValueError:
+        return False
+    return True
 
 
 @contextlib.contextmanager

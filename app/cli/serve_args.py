@@ -129,6 +129,12 @@ def _add_recording_args(p: argparse.ArgumentParser) -> None:
         "each within --max-recording-mb); the class view is /class",
     )  # fmt: skip
     p.add_argument(
+        "--teacher-token", default=None, metavar="T",
+        help="the class view's own token (letters, digits, - and _; not --token): with a "
+        "join token, /class needs it (default: a random one, printed in the class view's "
+        "link); without one, /class is for this machine",
+    )  # fmt: skip
+    p.add_argument(
         "--class-experiment", choices=NAMES, default=None,
         help="the class's experiment (default: the one in DIR/trials.csv, else III)",
     )  # fmt: skip

@@ -28,19 +28,26 @@ commit), the plots, tables.txt, summary.json; a `ClassDir` opened on DIR removes
 stale temp files and redoes the summary, tables and plots if a crash left them
 behind trials.csv.
 
+- .running/: one small file per tab running the protocol now, its trial and no more
+  (app/lab/class_progress.py: the class view's live progress).
+- class-YYYYmmdd-HHMMSS/: an earlier class (`new_class`: its files moved there).
+
 `ClassDir` is the writer thread and the locks; the jobs are modules of their own:
 app/lab/class_files.py (the files, the checks, reading the rows back),
 class_commit.py (adding a participant), class_results.py (summary, tables, plots
-and their repair), class_reads.py (the cached reads of trials.csv).
+and their repair), class_reads.py (the cached reads of trials.csv),
+class_progress.py (the runs in progress), class_archive.py (a new class).
 """
 
 from __future__ import annotations
 
 import concurrent.futures
+import datetime as dt
 import logging
 import os
 import threading
 
+from app.lab.class_archive import archive
 from app.lab.class_commit import add_run
 from app.lab.class_files import (  # noqa: F401  (the class folder's names, importable here)
     LOCK,
@@ -53,6 +60,7 @@ from app.lab.class_files import (  # noqa: F401  (the class folder's names, impo
     read_trials,
     take_virtual,
 )
+from app.lab.class_progress import Progress, running
 from app.lab.class_reads import TrialsReader
 from app.lab.class_results import tidy
 from app.lab.safe_files import exclusive
@@ -63,14 +71,19 @@ from scenes.presets import get_experiment
 log = logging.getLogger(__name__)
 
 
+class ClassBusy(ClassDirError):
+    """A new class was asked for while participants run or are being saved."""
+
+
 class ClassDir:
     """The class in a folder (`check_class_dir` at construction): `.path`, `.experiment`.
 
     `submit(run)` hands a finished participant to the one writer thread and returns at
     once (a Future of the participant's id); `add(run)` is what that thread does.
     `next_virtual()` numbers the class's virtual participants.
-    `summary`, `counts` and `rows` read trials.csv as it is now; `close` finishes the
-    writes in progress (serve calls it on SIGTERM or Ctrl-C).
+    `summary`, `counts` and `rows` read trials.csv as it is now, `running` the runs in
+    progress; `new_class` moves the class's files into a dated sub-folder; `close`
+    finishes the writes in progress (serve calls it on SIGTERM or Ctrl-C).
     """
 
     def __init__(
@@ -168,3 +181,28 @@ class ClassDir:
     def counts(self) -> dict:
         """Finished participants per kind: {"human": n, "virtual": n}."""
         return self._reader.counts()
+
+    def running(self) -> list[Progress]:
+        """The runs in progress in DIR now (every server's tabs), their trial only."""
+        return running(self.path)
+
+    # -- a new class -------------------------------------------------------------------
+
+    def new_class(self, now: dt.datetime | None = None) -> str:
+        """Move the class's files into DIR/class-YYYYmmdd-HHMMSS (`class_archive.archive`,
+        local time; nothing deleted) and return that sub-folder's name. ClassBusy while a
+        participant runs the protocol or is being written: nothing moves then."""
+        with self._lock:
+            pending = len(self._pending)
+        with self._add_lock, exclusive(self.path / LOCK):
+            busy = self.running()
+            if busy or pending:
+                who = f"{len(busy)} running the protocol" if busy else f"{pending} being saved"
+                raise ClassBusy(
+                    f"participants are still taking part ({who}): no new class until "
+                    "they finish (or close their tabs); nothing was moved"
+                )
+            target = archive(self.path, now or dt.datetime.now())
+        log.info("class %s (%s): a new class; the last one is in %s",
+                 self.experiment, self.path, target.name)  # fmt: skip
+        return target.name

@@ -73,6 +73,8 @@ class DemoServer:
     (None: none needed on loopback; a random one is made for a non-loopback
     host). limits: sessions in all, per address, idle pause / free. seats: who
     admits a tab (default: this server alone, under `limits`; a worker's ask the front).
+    teacher_token: the class view's (with a class folder and a join token, a random one
+    unless given; `FrontDoor.is_teacher`).
     """
 
     def __init__(
@@ -92,6 +94,7 @@ class DemoServer:
         seats: Seats | None = None,
         class_dir: str | os.PathLike[str] | None = None,
         class_experiment: str | None = None,
+        teacher_token: str | None = None,
     ) -> None:
         from app.web.server.gate import FrontDoor, is_loopback, new_token
 
@@ -122,7 +125,9 @@ class DemoServer:
         self.loopback = is_loopback(host)
         if token is None and not self.loopback:
             token = new_token()
-        self.door = FrontDoor(host, token)
+        if teacher_token is None and token is not None and class_dir is not None:
+            teacher_token = new_token()  # the class view's own: never the students' token
+        self.door = FrontDoor(host, token, teacher_token)
         self.viser = start_page_server(
             self.door, port, self.device, self.task, setting,
             next_free_port=next_free_port, verbose=verbose,

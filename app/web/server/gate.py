@@ -50,6 +50,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from app.telemetry.viewer import url_host
+from app.web.server.join import shared_host
+from app.web.server.posts import accept_posts, is_post
 from app.web.server.quiet_log import log_refusal
 
 log = logging.getLogger(__name__)
@@ -88,8 +90,9 @@ def new_token() -> str:
 
 def urls(host: str, port: int, token: str | None) -> tuple[str, str]:
     """(the address to share, the address on this machine) of a server bound to `host`:
-    a wildcard bind is shared under this machine's name and opened here on loopback."""
-    shared = socket.gethostname() if host in ("0.0.0.0", "::", "") else host
+    a wildcard bind is shared under the address other devices reach this machine at
+    (`join.shared_host`) and opened here on loopback."""
+    shared = shared_host(host)
     local = {"0.0.0.0": "127.0.0.1", "::": "::1", "": "127.0.0.1"}.get(host, host)
     query = f"/?token={token}" if token else ""
     return tuple(f"http://{url_host(h)}:{port}{query}" for h in (shared, local))
@@ -135,21 +138,29 @@ class Verdict:
     reason: str = ""  # why not (one line), or ""
     kind: str = ""  # of refusal ("host", "origin", "token"): one log line a second each
     set_cookie: bool = False  # the token came in the URL: remember it in a cookie
+    teacher: bool = False  # it was the teacher's token (its own cookie)
 
 
 class FrontDoor:
     """The rules for one server: its bind host, its port (set once bound), its token.
 
     token: None (no token needed; only allowed on a loopback bind) or the join
-    token. `check(...)` is the pure rule; `process_request` is the websockets hook.
+    token. teacher_token: the class view's own (`is_teacher`: with a join token set,
+    the class view needs it, never the students' token). `check(...)` is the pure
+    rule; `process_request` is the websockets hook.
     """
 
-    def __init__(self, host: str, token: str | None = None) -> None:
+    def __init__(self, host: str, token: str | None = None,
+                 teacher_token: str | None = None) -> None:  # fmt: skip
         self.host = host
         self.loopback = is_loopback(host)
         if not self.loopback and not token:
             raise ValueError(f"a join token is needed to listen on {host!r} (not loopback)")
+        if teacher_token and teacher_token == token:
+            raise ValueError("the teacher's token must differ from the students' (--token)")
         self.token = token or None
+        self.teacher_token = teacher_token or None
+        self.post_routes: dict[str, Callable] = {}  # path -> its route for POST requests
         self.port: int | None = None  # the port actually bound (set by start_viser)
         self.refused = 0  # requests refused so far
         # path -> process_request of its own, answered instead of viser's once let in
@@ -159,6 +170,23 @@ class FrontDoor:
     @property
     def cookie_name(self) -> str:
         return f"haptic_guide_token_{self.port}"
+
+    @property
+    def teacher_cookie_name(self) -> str:
+        return f"haptic_guide_teacher_{self.port}"
+
+    def is_teacher(self, connection, request) -> bool:
+        """Without a join token: a client on loopback. With one: a request with the
+        teacher's token (in the URL or its cookie); the students' token is not it."""
+        if self.token is None:
+            host = host_of(connection)
+            return bool(host and is_loopback(host))
+        if self.teacher_token is None:
+            return False
+        query = urllib.parse.parse_qs(urllib.parse.urlsplit(request.path).query)
+        given = query.get("token", [None])[-1]
+        cookie = cookies(request.headers.get("Cookie")).get(self.teacher_cookie_name)
+        return any(_same(v, self.teacher_token) for v in (given, cookie))
 
     def check(self, path: str, headers) -> Verdict:
         """The verdict on a request for `path` (with its query) with these headers
@@ -180,10 +208,14 @@ class FrontDoor:
             return Verdict(True)
         query = urllib.parse.parse_qs(urllib.parse.urlsplit(path).query)
         given = query.get("token", [None])[-1]
-        if given is not None and hmac.compare_digest(given.encode(), self.token.encode()):
+        jar = cookies(headers.get("Cookie"))
+        if _same(given, self.teacher_token):
+            return Verdict(True, set_cookie=True, teacher=True)
+        if _same(given, self.token):
             return Verdict(True, set_cookie=True)
-        cookie = cookies(headers.get("Cookie")).get(self.cookie_name)
-        if cookie is not None and hmac.compare_digest(cookie.encode(), self.token.encode()):
+        if _same(jar.get(self.teacher_cookie_name), self.teacher_token):
+            return Verdict(True, teacher=True)
+        if _same(jar.get(self.cookie_name), self.token):
             return Verdict(True)
         return Verdict(False, "the join token is missing or wrong", "token")
 
@@ -204,13 +236,17 @@ class FrontDoor:
                     f"haptic-guide: refused ({verdict.reason}). Open the address that "
                     "`haptic-guide serve` printed.\n",
                 )
-            route = self.routes.get(urllib.parse.urlsplit(request.path).path)
-            if route is None:
-                route = inner
+            path = urllib.parse.urlsplit(request.path).path
+            if is_post(request):
+                route = self.post_routes.get(path, _not_allowed)
+            else:
+                route = self.routes.get(path, inner)
             response = route(connection, request) if route is not None else None
             if response is not None and verdict.set_cookie:
+                name, value = ((self.teacher_cookie_name, self.teacher_token) if verdict.teacher
+                               else (self.cookie_name, self.token))  # fmt: skip
                 response.headers["Set-Cookie"] = (
-                    f"{self.cookie_name}={self.token}; Path=/; HttpOnly; SameSite=Strict"
+                    f"{name}={value}; Path=/; HttpOnly; SameSite=Strict"
                 )
             return response
 
@@ -225,6 +261,20 @@ class FrontDoor:
     def connections(self, connection_class: type) -> Callable:
         """A `create_connection` for websockets' `serve`: malformed HTTP gets a 400."""
         return answering(connection_class, lambda peer, why: self.refuse(peer, why, "malformed"))
+
+
+def _same(given: str | None, token: str | None) -> bool:
+    """`given` is `token` (compared in constant time; None is nobody's)."""
+    return given is not None and token is not None and hmac.compare_digest(
+        given.encode(), token.encode()
+    )
+
+
+def _not_allowed(connection, request):
+    """A POST to a path that takes none."""
+    return connection.respond(
+        http.HTTPStatus.METHOD_NOT_ALLOWED, "haptic-guide: this address takes GET only.\n"
+    )
 
 
 _install_lock = threading.Lock()
@@ -282,6 +332,7 @@ def answering(connection_class: type, refuse: Callable[[object, str], None]) -> 
         # The protocol is patched before the connection exists: the threaded server's
         # connection starts reading in its constructor.
         protocol = next(a for a in args if isinstance(a, ServerProtocol))
+        accept_posts(protocol)  # POST to the teacher's controls (app/web/server/posts.py)
         sock = next((a for a in args if isinstance(a, socket.socket)), None)  # threaded
         made: list = []
         send_eof = protocol.send_eof

@@ -34,6 +34,7 @@ import traceback
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
+from app.lab.class_progress import ProgressFile, progress_of
 from app.telemetry.schema import DEFAULT_MAX_BYTES
 from app.telemetry.viewer import TabLinks
 from app.web.server.capacity import Limits, minutes
@@ -83,6 +84,9 @@ class TabApp:
             quiet_after=QUIET_AFTER,
         )
         self.class_dir = class_dir  # the class's folder: finished Take part runs go there
+        self.progress = None  # this tab's run in progress, for the class view (no setting)
+        if class_dir is not None:
+            self.progress = ProgressFile(class_dir.path)
         self.page = Page(client, self.session, class_dir.experiment if class_dir else None,
                          self._finished, class_dir.next_virtual if class_dir else None)  # fmt: skip
         self.recorder: TabRecorder | None = None
@@ -200,6 +204,8 @@ class TabApp:
             self.recorder.close()  # the file is complete before the session stops
         self.page.close()
         self.session.stop()
+        if self.progress is not None:
+            self.progress.close()
 
     def _refresh(self) -> None:
         """One redraw of the page (a job of the shared refresh loop: the page's one
@@ -209,6 +215,8 @@ class TabApp:
             wall = time.perf_counter()
             snap = self.session.snapshot(history=self.page.wants_history(wall))
             self.page.refresh(snap, wall)
+            if self.progress is not None:  # the run's trial for the class view, no setting
+                self.progress.show(progress_of(snap.view.protocol if snap.view else None))
         except Exception as exc:  # one tab's page error never stops the others
             if isinstance(exc, RuntimeError) and viser_wakeup_race(exc):
                 self.refresh_races += 1

@@ -74,8 +74,9 @@ def with_token(target: str, token: str | None) -> str:
 class FrontServer:
     """The front: bound at construction, serving from `serve(pool)` until `stop()`."""
 
-    def __init__(self, host: str, port: int, token: str | None, *, next_free_port=False) -> None:
-        self.door = FrontDoor(host, token)
+    def __init__(self, host: str, port: int, token: str | None, *, next_free_port=False,
+                 teacher_token: str | None = None) -> None:  # fmt: skip
+        self.door = FrontDoor(host, token, teacher_token)
         self._sock = bind(host, port, next_free_port)
         self.door.port = int(self._sock.getsockname()[1])
         self.pool = None

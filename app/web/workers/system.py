@@ -4,8 +4,8 @@
 any worker starts) and plans the workers: worker k is a `DemoServer` on the front's
 port + k (`--port 0`: any free one), all admitted by the front under the one
 session cap (`Balancer`, each at most its share), one join token for all when the
-host is not loopback. With a class folder, the front answers /class from the folder
-the workers write. `start()` starts the workers and, once all serve, the front;
+host is not loopback. With a class folder, the front answers /class (and the
+teacher's controls, under the teacher's token) from the folder the workers write. `start()` starts the workers and, once all serve, the front;
 `stop()` stops both. The command line (app/cli/serve.py) only parses and prints.
 """
 
@@ -43,8 +43,11 @@ class WorkerSystem:
         server = dict(server)
         if server.get("token") is None and not is_loopback(host):
             server["token"] = new_token()  # one token for the front and every worker
+        if server.get("class_dir") and server["token"] and not server.get("teacher_token"):
+            server["teacher_token"] = new_token()  # the class view's, on the front
         self.front = FrontServer(host, 8080 if port == "auto" else port, server["token"],
-                                 next_free_port=port == "auto")  # fmt: skip
+                                 next_free_port=port == "auto",
+                                 teacher_token=server.get("teacher_token"))  # fmt: skip
         specs = [
             WorkerSpec(
                 number=k,
@@ -61,10 +64,10 @@ class WorkerSystem:
         self.pool = WorkerPool(specs, Balancer(limits, shares(limits.max_sessions, n)))
         if server.get("class_dir") is not None:  # the front reads the folder the workers write
             from app.lab.class_dir import ClassDir
-            from app.web.server.routes import CLASS_PATH, class_route
+            from app.web.server.routes import serve_class
 
             folder = ClassDir(server["class_dir"], server.get("class_experiment"))
-            self.front.door.routes[CLASS_PATH] = class_route(self.front.door, folder)
+            serve_class(self.front.door, folder, self.front.url)
 
     @property
     def url(self) -> str:

@@ -15,7 +15,7 @@ from app.lab.experiment import ParticipantJob, run_participant
 from app.lab.paper import PAPER_TESTS, agreement
 from app.lab.stats import stars
 from app.web.server.class_view import MISSING, class_html
-from app.web.server.routes import class_route
+from app.web.server.routes import serve_class
 from app.web.workers.front import FrontServer
 from tests.support.workers import get
 
@@ -49,7 +49,8 @@ def test_the_page_shows_who_finished_each_setting_and_the_tests(klass):
     assert "People who finished: 2. Virtual participants: 1, not in the tables" in page
     assert "pseudo-haptics" in page.lower() and "mouse or a tablet" in page
     assert "not the paper&#x27;s devices" in page  # escaped, as every value
-    assert not re.search(r"(src|href)=|https?://|@import", page)  # nothing loaded
+    assert not re.search(r"src=|https?://|@import|<script|<link", page)  # nothing loaded
+    assert re.findall(r'href="([^"]*)"', page) == ["/class/trials.csv"]  # the one download
     for name, s in summary["settings"].items():
         row = cells(page, name)
         assert row[1] == str(s["n"]) and s["n"] == 6  # 2 people x 3 targets
@@ -140,9 +141,9 @@ class _Pool:
 def front():
     servers: list[FrontServer] = []
 
-    def start(class_dir, token=None):
-        server = FrontServer("127.0.0.1", 0, token)
-        server.door.routes["/class"] = class_route(server.door, class_dir)
+    def start(class_dir, token=None, teacher_token=None):
+        server = FrontServer("127.0.0.1", 0, token, teacher_token=teacher_token)
+        serve_class(server.door, class_dir)
         server.serve(_Pool())
         servers.append(server)
         return server
@@ -152,7 +153,7 @@ def front():
         server.stop()
 
 
-def test_get_class_answers_the_page_on_this_machine_or_with_the_token(front, klass):
+def test_get_class_answers_the_page_on_this_machine_or_with_the_teachers_token(front, klass):
     server = front(klass)
     r = get(server.port, "/class")
     assert r.status == 200
@@ -162,10 +163,19 @@ def test_get_class_answers_the_page_on_this_machine_or_with_the_token(front, kla
     assert page == class_html(klass.summary(), klass.counts(), "III", PAPER_TESTS["III"], False)
     r = get(server.port, "/class?virtual=1")
     assert "Virtual participants: 1, included in the tables." in r.body.decode()
-    guarded = front(klass, token="sesame")
+    guarded = front(klass, token="sesame", teacher_token="teach")
     assert get(guarded.port, "/class").status == 403
-    r = get(guarded.port, "/class?token=sesame&virtual=1")
+    r = get(guarded.port, "/class?token=sesame&virtual=1")  # the students' token: not the view
+    assert r.status == 403 and b"the class view is the teacher's" in r.body
+    assert get(guarded.port, "/class/trials.csv?token=sesame").status == 403
+    r = get(guarded.port, "/class?token=teach&virtual=1")
     assert r.status == 200 and b"(the class: 3 participants)" in r.body
+    cookie = r.getheader("Set-Cookie")
+    assert cookie.startswith(f"haptic_guide_teacher_{guarded.port}=teach;")
+    r = get(guarded.port, "/class/trials.csv", Cookie=cookie.split(";")[0])
+    assert r.status == 200 and r.body == (klass.path / "trials.csv").read_bytes()
+    assert r.getheader("Content-Type") == "text/csv; charset=utf-8"
+    assert 'filename="class-III-trials.csv"' in r.getheader("Content-Disposition")
 
 
 def test_a_bad_trials_csv_on_disk_is_said_in_one_line_never_a_500(front, tmp_path):
