@@ -15,6 +15,7 @@ from app.lab.class_dir import CLASS_FIELDS
 from app.lab.stats import summarize
 from app.realtime.world_view import build_world
 from scenes.presets import COMPARISONS
+from app.lab.stats import stars
 from tests.support.browser import open_tab, view, wait_for
 
 pytestmark = pytest.mark.browser
@@ -97,3 +98,108 @@ def test_two_tabs_take_the_protocol_and_the_class_pools_them(browser, class_demo
     page.get_by_text("Abandoned after", exact=False).first.wait_for(timeout=20_000)
     class_demo.class_dir.close()
     assert len(_rows(tmp_path / "trials.csv")) == 72
+
+
+def _student_tab(browser, demo):
+    """A tab of the students' link (with their token), once its session is on."""
+    from tests.support.browser import canvas_aspect, wait_ready
+
+    before = set(demo.tabs)
+    page = browser.context.new_page()
+    page.goto(demo.url + "&fixedDpr=0.5")
+
+    def new_tab():
+        return next((t for cid, t in list(demo.tabs.items())
+                     if cid not in before and canvas_aspect(t.client.camera) is not None), None)
+
+    tab = wait_for(new_tab, 60, "a session for the student's tab")
+    wait_ready(page, ["/ws/tool/grab", "/ws/tool"])
+    return page, tab
+
+
+def test_the_class_view_to_project_the_join_code_progress_and_the_teachers_controls(
+    browser, demo_server, tmp_path
+):
+    from app.lab.class_dir import ClassDir, FinishedRun
+    from app.lab.experiment import ParticipantJob, run_participant
+    from app.web.server.join import qr_code
+    from app.web.server.routes import serve_class
+    from scenes.presets import FIGURE_ORDER
+    from tests.support.net import non_loopback_address
+    from tests.support.qr import svg_modules
+
+    with ClassDir(tmp_path) as before:  # a class of three people, before the lesson
+        for i in range(3):
+            res = run_participant(ParticipantJob("III", i, 0, practice=False))
+            before.add(FinishedRun("III", "human", tuple(res.rows)))
+    demo = demo_server(host="0.0.0.0", class_dir=tmp_path, class_experiment="III")
+    address = non_loopback_address()
+    assert address is not None and f"//{address}:{demo.port}/?token={demo.token}" in demo.url
+    teacher = demo.door.teacher_token
+    assert teacher and teacher != demo.token
+    serve_class(demo.door, demo.class_dir, demo.url)
+    view_url = f"http://{address}:{demo.port}/class?token={teacher}"
+
+    # The students' token does not open the class view (from another address than loopback).
+    page = browser.context.new_page()
+    denied = page.goto(f"http://{address}:{demo.port}/class?token={demo.token}")
+    assert denied.status == 403 and "the teacher's" in page.inner_text("body")
+
+    student, tab = _student_tab(browser, demo)
+    _button(student, tab.page.take_part.gui_virtual).click()
+    wait_for(lambda: view(tab).hidden and view(tab).protocol.trial >= 2, 120, "trial 2 running")
+
+    assert page.goto(view_url).status == 200
+    summary = demo.class_dir.summary()
+    for measure, factor, fmt in (("T", 1.0, "{:.2f}"), ("D", 1000.0, "{:.1f}")):
+        svg = page.locator(f'svg.plot[data-measure="{measure}"]')
+        bars = svg.locator("rect.bar")
+        got = [(bars.nth(i).get_attribute("data-setting"), bars.nth(i).get_attribute("data-mean"))
+               for i in range(bars.count())]  # fmt: skip
+        assert got == [(s, fmt.format(summary["settings"][s][f"{measure}_mean"] * factor))
+                       for s in FIGURE_ORDER]  # fmt: skip
+        marks = svg.locator("g.sig")
+        shown = {(marks.nth(i).get_attribute("data-a"), marks.nth(i).get_attribute("data-b")):
+                 marks.nth(i).text_content() for i in range(marks.count())}  # fmt: skip
+        assert shown == {(t["a"], t["b"]): stars(t["p"]) for t in summary["tests"]
+                         if t["measure"] == measure and t["p"] is not None and stars(t["p"])}
+        assert bars.first.bounding_box()["height"] > 20  # drawn, not an empty box
+    assert page.locator("g.sig").count() > 0  # three people: some comparison is significant
+
+    # The students' link as text and QR code (the rendered modules are segno's for it).
+    assert page.inner_text("p.url") == demo.url
+    qr = page.locator("svg.qr").evaluate("e => e.outerHTML")
+    assert svg_modules(qr) == [[bool(m) for m in row] for row in qr_code(demo.url).matrix]
+    assert page.locator("svg.qr").bounding_box()["width"] > 150
+
+    # Who is taking part now: the run's trial, never its setting.
+    assert page.inner_text("p.running") == "Taking part now: 1"
+    item = page.inner_text("ul.progress li")
+    assert re.fullmatch(r"trial \d+ of 36( \(practice\))? \(virtual\)", item), item
+    assert not re.search(r"C\d|PD", page.inner_text("aside"))  # no setting's name
+
+    # The download is trials.csv's bytes.
+    with page.expect_download() as got:
+        page.click("a.download")
+    assert got.value.path().read_bytes() == (tmp_path / "trials.csv").read_bytes()
+
+    # A new class while a run is on: 409, nothing moves.
+    page.check("form.new input[name=confirm]")
+    with page.expect_navigation():
+        page.click("form.new button")
+    assert "running the protocol" in page.inner_text("body")
+    assert (tmp_path / "trials.csv").exists()
+
+    _button(student, tab.page.take_part.gui_stop).click()
+    wait_for(lambda: not demo.class_dir.running(), 30, "the run's progress gone")
+    page.goto(view_url)
+    files = {p.name: p.read_bytes() for p in tmp_path.iterdir()
+             if p.is_file() and p.name != ".class.lock"}  # fmt: skip
+    page.check("form.new input[name=confirm]")
+    with page.expect_navigation():
+        page.click("form.new button")
+    moved = re.search(r"moved=(class-\d{8}-\d{6})", page.url).group(1)
+    assert {p.name: p.read_bytes() for p in (tmp_path / moved).iterdir()} == files
+    body = page.inner_text("body")
+    assert "No participant has finished yet" in body and f"{moved}/ of the class folder" in body
+    assert page.locator("svg.plot").count() == 0 and "People who finished: 0." in body
