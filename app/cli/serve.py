@@ -33,8 +33,8 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import logging
 import ipaddress
+import logging
 import re
 import signal
 import sys

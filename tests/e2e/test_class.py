@@ -12,10 +12,9 @@ import urllib.request
 import pytest
 
 from app.lab.class_dir import CLASS_FIELDS
-from app.lab.stats import summarize
+from app.lab.stats import stars, summarize
 from app.realtime.world_view import build_world
 from scenes.presets import COMPARISONS
-from app.lab.stats import stars
 from tests.support.browser import open_tab, view, wait_for
 
 pytestmark = pytest.mark.browser
@@ -109,8 +108,14 @@ def _student_tab(browser, demo):
     page.goto(demo.url + "&fixedDpr=0.5")
 
     def new_tab():
-        return next((t for cid, t in list(demo.tabs.items())
-                     if cid not in before and canvas_aspect(t.client.camera) is not None), None)
+        return next(
+            (
+                t
+                for cid, t in list(demo.tabs.items())
+                if cid not in before and canvas_aspect(t.client.camera) is not None
+            ),
+            None,
+        )
 
     tab = wait_for(new_tab, 60, "a session for the student's tab")
     wait_ready(page, ["/ws/tool/grab", "/ws/tool"])
@@ -161,8 +166,11 @@ def test_the_class_view_to_project_the_join_code_progress_and_the_teachers_contr
         marks = svg.locator("g.sig")
         shown = {(marks.nth(i).get_attribute("data-a"), marks.nth(i).get_attribute("data-b")):
                  marks.nth(i).text_content() for i in range(marks.count())}  # fmt: skip
-        assert shown == {(t["a"], t["b"]): stars(t["p"]) for t in summary["tests"]
-                         if t["measure"] == measure and t["p"] is not None and stars(t["p"])}
+        assert shown == {
+            (t["a"], t["b"]): stars(t["p"])
+            for t in summary["tests"]
+            if t["measure"] == measure and t["p"] is not None and stars(t["p"])
+        }
         assert bars.first.bounding_box()["height"] > 20  # drawn, not an empty box
     assert page.locator("g.sig").count() > 0  # three people: some comparison is significant
 

@@ -25,4 +25,4 @@ def svg_modules(svg: str) -> list[list[bool]]:
                 grid[int(y - 0.5)][int(x) + i] = True
             x += n
     border = next(i for i, row in enumerate(grid) if any(row))
-    return [row[border:size - border] for row in grid[border:size - border]]
+    return [row[border : size - border] for row in grid[border : size - border]]

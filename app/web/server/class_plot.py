@@ -111,7 +111,9 @@ def _axis(lo, hi, span, y_of, unit: str, measure: str) -> list[str]:
         label = f"{v:.{max(0, -math.floor(math.log10(step)))}f}" if step < 1 else f"{v:.0f}"
         out.append(f'<line x1="{LEFT - 6}" x2="{W - RIGHT}" y1="{y:.1f}" y2="{y:.1f}" '
                    'stroke="#ccc"/>')  # fmt: skip
-        out.append(f'<text x="{LEFT - 10}" y="{y + FONT * 0.35:.1f}" text-anchor="end">{label}</text>')
+        out.append(
+            f'<text x="{LEFT - 10}" y="{y + FONT * 0.35:.1f}" text-anchor="end">{label}</text>'
+        )
         v += step
     mid = (y_of(lo) + y_of(hi)) / 2
     out.append(f'<text transform="translate(24 {mid:.1f}) rotate(-90)" text-anchor="middle">'

@@ -168,7 +168,7 @@ def _controls(has_trials: bool) -> list[str]:
     out.append(
         '<form class="new" method="post" action="/class/new"><label><input type="checkbox" '
         'name="confirm" value="yes" required> move this class\'s files into a dated '
-        "sub-folder (nothing is deleted)</label> <button type=\"submit\">Start a new class"
+        'sub-folder (nothing is deleted)</label> <button type="submit">Start a new class'
         "</button></form></section>"
     )
     return out

@@ -14,7 +14,13 @@ The model is Jupyter's (a local web app that can be opened to a network):
   in the URL (`?token=...`); the page's first response sets it as a cookie
   (HttpOnly, SameSite=Strict, named per port), so the page's own assets and
   its websocket carry it. Without it: 403 and no session.
-- **Malformed HTTP** (not an HTTP/1.1 GET, or a request target with bytes that are
+- **Teacher's token** (a class, `serve --class DIR`): with a join token set, the
+  class view and its controls need a token of their own (`is_teacher`; given, or
+  random), never the students'; it too comes in the URL and is kept in a cookie of
+  its own. Without a join token (a loopback bind), they are for loopback clients.
+- **POST** is taken only by `post_routes` (a new class), read by
+  app/web/server/posts.py (websockets parses GET only); a POST elsewhere is a 405.
+- **Malformed HTTP** (not an HTTP/1.1 GET or a POST, or a request target with bytes that are
   not ASCII): 400 with one line. websockets closes
   a connection whose request it cannot parse without an answer (and logs two
   tracebacks); `answering` queues the 400 before that close. A connection
@@ -265,8 +271,10 @@ class FrontDoor:
 
 def _same(given: str | None, token: str | None) -> bool:
     """`given` is `token` (compared in constant time; None is nobody's)."""
-    return given is not None and token is not None and hmac.compare_digest(
-        given.encode(), token.encode()
+    return (
+        given is not None
+        and token is not None
+        and hmac.compare_digest(given.encode(), token.encode())
     )
 
 

@@ -5,7 +5,8 @@ any worker starts) and plans the workers: worker k is a `DemoServer` on the fron
 port + k (`--port 0`: any free one), all admitted by the front under the one
 session cap (`Balancer`, each at most its share), one join token for all when the
 host is not loopback. With a class folder, the front answers /class (and the
-teacher's controls, under the teacher's token) from the folder the workers write. `start()` starts the workers and, once all serve, the front;
+teacher's controls, under the teacher's token) from the folder the workers write.
+`start()` starts the workers and, once all serve, the front;
 `stop()` stops both. The command line (app/cli/serve.py) only parses and prints.
 """
 
