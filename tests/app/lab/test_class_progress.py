@@ -118,3 +118,23 @@ def _serve_refuses_no_class(*more: str) -> str:
     assert r.returncode == 2 and "haptic-guide: open" not in r.stdout
     (line,) = r.stderr.splitlines()
     return line
+
+
+def test_serve_beyond_loopback_prints_the_students_link_and_the_teachers_own(tmp_path):
+    import urllib.parse
+
+    from tests.support.net import non_loopback_address
+    from tests.support.serving import serving
+
+    address = non_loopback_address()
+    assert address is not None  # this machine has a network address to share
+    with serving("--host", "0.0.0.0", "--port", "0", "--workers", "1", "--rerun", "off",
+                 "--class", str(tmp_path)) as (proc, line):  # fmt: skip
+        assert line, "serve printed no address"
+        lines = [line] + [proc.stdout.readline() for _ in range(3)]
+    students = next(x for x in lines if "the students' link:" in x).split()[-1]
+    teacher = next(x for x in lines if "the class (" in x).split()[-1]
+    s, t = urllib.parse.urlsplit(students), urllib.parse.urlsplit(teacher)
+    assert s.hostname == address == t.hostname and s.port == t.port and t.path == "/class"
+    tokens = [urllib.parse.parse_qs(u.query)["token"][0] for u in (s, t)]
+    assert all(tokens) and tokens[0] != tokens[1]  # the teacher's is not the students'
