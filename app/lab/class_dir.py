@@ -28,8 +28,9 @@ commit), the plots, tables.txt, summary.json; a `ClassDir` opened on DIR removes
 stale temp files and redoes the summary, tables and plots if a crash left them
 behind trials.csv.
 
-- .running/: one small file per tab running the protocol now, its trial and no more
-  (app/lab/class_progress.py: the class view's live progress).
+- .running/: one small file per tab running the protocol now, its trial and no more,
+  and one per finished run still being written (app/lab/class_progress.py: the class
+  view's live progress; a new class waits for both).
 - class-YYYYmmdd-HHMMSS/: an earlier class (`new_class`: its files moved there).
 
 `ClassDir` is the writer thread and the locks; the jobs are modules of their own:
@@ -60,7 +61,7 @@ from app.lab.class_files import (  # noqa: F401  (the class folder's names, impo
     read_trials,
     take_virtual,
 )
-from app.lab.class_progress import Progress, running
+from app.lab.class_progress import SAVING, Progress, ProgressFile, running
 from app.lab.class_reads import TrialsReader
 from app.lab.class_results import tidy
 from app.lab.safe_files import exclusive
@@ -112,6 +113,8 @@ class ClassDir:
     def submit(self, run: FinishedRun) -> concurrent.futures.Future:
         """`add(run)` on the writer thread; returns at once. The Future gives the
         participant's id, or the ClassDirError or OSError (also logged)."""
+        saving = ProgressFile(self.path)  # still taking part until written (`new_class`)
+        saving.show(Progress(run.kind, len(run.rows), len(run.rows), SAVING))
         with self._lock:
             future = None if self._closed else self._writer.submit(self.add, run)
             if future is not None:
@@ -119,6 +122,7 @@ class ClassDir:
         if future is None:
             future = concurrent.futures.Future()
             future.set_exception(ClassDirError(f"the class in {self.path} is closed"))
+        future.add_done_callback(lambda _: saving.close())
         future.add_done_callback(self._done)
         return future
 
@@ -192,17 +196,22 @@ class ClassDir:
         """Move the class's files into DIR/class-YYYYmmdd-HHMMSS (`class_archive.archive`,
         local time; nothing deleted) and return that sub-folder's name. ClassBusy while a
         participant runs the protocol or is being written: nothing moves then."""
-        with self._lock:
-            pending = len(self._pending)
+        self._refuse_if_busy()  # at once, not after the writes in progress
         with self._add_lock, exclusive(self.path / LOCK):
-            busy = self.running()
-            if busy or pending:
-                who = f"{len(busy)} running the protocol" if busy else f"{pending} being saved"
-                raise ClassBusy(
-                    f"participants are still taking part ({who}): no new class until "
-                    "they finish (or close their tabs); nothing was moved"
-                )
+            self._refuse_if_busy()
             target = archive(self.path, now or dt.datetime.now())
         log.info("class %s (%s): a new class; the last one is in %s",
                  self.experiment, self.path, target.name)  # fmt: skip
         return target.name
+
+    def _refuse_if_busy(self) -> None:
+        """ClassBusy while a run is on or a finished one is being written (any server)."""
+        with self._lock:
+            pending = len(self._pending)
+        busy = self.running()
+        if busy or pending:
+            who = f"{len(busy)} running the protocol" if busy else f"{pending} being saved"
+            raise ClassBusy(
+                f"participants are still taking part ({who}): no new class until "
+                "they finish (or close their tabs); nothing was moved"
+            )

@@ -24,12 +24,14 @@ log = logging.getLogger(__name__)
 RUNNING = ".running"  # DIR's folder of the running tabs' progress files
 HEARTBEAT_S = 20.0  # a running tab's file is rewritten at least this often, s
 STALE_S = 120.0  # a file not rewritten for this long is a tab that is gone, s
+SAVING = "saving"  # the block of a finished run that its class folder is writing
 
 
 @dataclass(frozen=True)
 class Progress:
     """Where one participant's run is: trial `trial` of `trials` (1-based, practice
-    included), its `block` ("practice" or "main") and `kind` ("human" or "virtual")."""
+    included), its `block` ("practice", "main", or `SAVING`: finished, being written)
+    and `kind` ("human" or "virtual")."""
 
     kind: str
     trial: int

@@ -191,20 +191,24 @@ def test_the_class_view_to_project_the_join_code_progress_and_the_teachers_contr
         page.click("a.download")
     assert got.value.path().read_bytes() == (tmp_path / "trials.csv").read_bytes()
 
-    # A new class while a run is on: 409, nothing moves.
-    page.check("form.new input[name=confirm]")
-    with page.expect_navigation():
+    # A new class while a run is on: the page that asks says so, the POST is a 409.
+    page.goto(view_url)
+    with page.expect_navigation(url=re.compile(r"/class/new$")):
+        page.click("a.new")
+    assert "1 taking part now" in page.inner_text("body")
+    with page.expect_response(lambda r: r.url.endswith("/class/new")) as answer:
         page.click("form.new button")
+    assert answer.value.status == 409 and answer.value.request.method == "POST"
+    page.wait_for_load_state()
     assert "running the protocol" in page.inner_text("body")
     assert (tmp_path / "trials.csv").exists()
 
     _button(student, tab.page.take_part.gui_stop).click()
     wait_for(lambda: not demo.class_dir.running(), 30, "the run's progress gone")
-    page.goto(view_url)
     files = {p.name: p.read_bytes() for p in tmp_path.iterdir()
              if p.is_file() and p.name != ".class.lock"}  # fmt: skip
-    page.check("form.new input[name=confirm]")
-    with page.expect_navigation():
+    page.goto(f"http://{address}:{demo.port}/class/new")  # the teacher's cookie: no token
+    with page.expect_navigation(url=re.compile(r"/class\?moved=")):
         page.click("form.new button")
     moved = re.search(r"moved=(class-\d{8}-\d{6})", page.url).group(1)
     assert {p.name: p.read_bytes() for p in (tmp_path / moved).iterdir()} == files

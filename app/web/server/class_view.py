@@ -19,7 +19,7 @@ import html
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from app.lab.class_progress import Progress
+from app.lab.class_progress import SAVING, Progress
 from app.lab.paper import agreement
 from app.lab.stats import stars
 from app.web.server.class_plot import NAMES, SHOWN, measure_svg
@@ -138,7 +138,7 @@ def _running(running: Sequence[Progress]) -> list[str]:
     if running:
         items = "".join(
             f"<li>trial {p.trial} of {p.trials}"
-            + (" (practice)" if p.block == "practice" else "")
+            + (f" ({p.block})" if p.block in ("practice", SAVING) else "")
             + (" (virtual)" if p.kind == "virtual" else "") + "</li>"
             for p in running
         )  # fmt: skip
@@ -160,18 +160,36 @@ def _plots(summary: dict, measures: list[str]) -> list[str]:
 
 
 def _controls(has_trials: bool) -> list[str]:
-    """Download trials.csv; start a new class (POST; the box must be ticked first)."""
-    out = ['<section class="controls"><h2>The teacher\'s controls</h2>']
+    """Download trials.csv; start a new class (a page that asks first: `new_class_html`)."""
+    out = ['<section class="controls"><h2>The teacher\'s controls</h2><p>']
     if has_trials:
-        out.append('<p><a class="download" href="/class/trials.csv" download>'
-                   "Download trials.csv</a> (every trial of this class)</p>")  # fmt: skip
-    out.append(
-        '<form class="new" method="post" action="/class/new"><label><input type="checkbox" '
-        'name="confirm" value="yes" required> move this class\'s files into a dated '
-        'sub-folder (nothing is deleted)</label> <button type="submit">Start a new class'
-        "</button></form></section>"
-    )
+        out.append('<a class="download" href="/class/trials.csv" download>Download '
+                   "trials.csv</a> (every trial of this class) \u00b7 ")  # fmt: skip
+    out.append('<a class="new" href="/class/new">Start a new class\u2026</a></p></section>')
     return out
+
+
+def new_class_html(experiment: str, counts: Mapping[str, int], running: int) -> str:
+    """The page that asks before a new class (GET /class/new; no reload, so the teacher's
+    click is not lost): what moves, and the button that POSTs to /class/new."""
+    people = sum(int(n) for n in counts.values())
+    busy = (f"<p class=\"note\">{running} taking part now: a new class waits until they "
+            "finish (or close their tabs).</p>" if running else "")  # fmt: skip
+    return "\n".join([
+        "<!doctype html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        '<meta name="viewport" content="width=device-width, initial-scale=1">',
+        f"<title>A new class?</title><style>{_STYLE}</style></head><body>",
+        f"<h1>Experiment {_e(experiment)}: start a new class?</h1>",
+        f"<p>The {people} participants who finished, their trials.csv, summary, tables, "
+        "plots and recordings move into a dated sub-folder of the class folder "
+        "(class-YYYYmmdd-HHMMSS). Nothing is deleted. The class view then starts empty.</p>",
+        busy,
+        '<form class="new" method="post" action="/class/new">'
+        '<button type="submit">Start a new class</button> '
+        '<a href="/class">Back to the class</a></form>',
+        "</body></html>",
+    ]) + "\n"  # fmt: skip
 
 
 def _who(counts: Mapping[str, int], include_virtual: bool) -> str:

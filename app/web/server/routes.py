@@ -1,7 +1,8 @@
 """The answers of a server's front door besides the page: /stats.json and the class's.
 
 `FrontDoor.routes` maps a path to one of these (`stats_route`; `serve_class` adds
-`class_route`, `trials_route` and, to `FrontDoor.post_routes`, `new_class_route`);
+`class_route`, `trials_route`, `ask_new_class_route` and, to `FrontDoor.post_routes`,
+`new_class_route`);
 the door has checked Host, Origin and the token before. /stats.json is for this
 machine (a loopback client) or, once a token is set, for whoever has it; the
 class's are the teacher's (`FrontDoor.is_teacher`: never with the students' token).
@@ -59,15 +60,13 @@ def stats_route(door: FrontDoor, get_stats: Callable[[float | None], dict]):
 
 def serve_class(door: FrontDoor, class_dir, join_url: str | None = None) -> None:
     """The class view and the teacher's controls on `door`, for `class_dir` (an
-    `app.lab.class_dir.ClassDir`): GET /class, GET /class/trials.csv, POST /class/new;
+    `app.lab.class_dir.ClassDir`): GET /class, GET /class/trials.csv, GET /class/new (the
+    page that asks), POST /class/new (does it);
     `join_url`: the students' link the view shows (text and QR code)."""
     door.routes[CLASS_PATH] = class_route(door, class_dir, join_url)
     door.routes[TRIALS_PATH] = trials_route(door, class_dir)
     door.post_routes[NEW_CLASS_PATH] = new_class_route(door, class_dir)
-    door.routes[NEW_CLASS_PATH] = lambda connection, request: plain(
-        connection, http.HTTPStatus.METHOD_NOT_ALLOWED,
-        "haptic-guide: a new class is a POST (the button on /class), never a GET\n",
-    )  # fmt: skip
+    door.routes[NEW_CLASS_PATH] = ask_new_class_route(door, class_dir)
 
 
 def class_route(door: FrontDoor, class_dir, join_url: str | None = None):
@@ -127,6 +126,25 @@ def trials_route(door: FrontDoor, class_dir):
         name = f"class-{class_dir.experiment}-trials.csv"
         response.headers["Content-Disposition"] = f'attachment; filename="{name}"'
         return response
+
+    return route
+
+
+def ask_new_class_route(door: FrontDoor, class_dir):
+    """GET /class/new: the page that asks before a new class (its button POSTs); the
+    teacher only. A GET changes nothing."""
+    from app.web.server.class_view import new_class_html
+
+    def route(connection, request):
+        if not door.is_teacher(connection, request):
+            return plain(connection, http.HTTPStatus.FORBIDDEN, NOT_THE_TEACHER)
+        try:
+            counts, running = class_dir.counts(), len(class_dir.running())
+        except (OSError, ValueError) as exc:
+            text = f"haptic-guide: the class folder cannot be read: {exc}\n"
+            return plain(connection, http.HTTPStatus.CONFLICT, text)
+        page = new_class_html(class_dir.experiment, counts, running)
+        return typed(plain(connection, http.HTTPStatus.OK, page), "text/html; charset=utf-8")
 
     return route
 

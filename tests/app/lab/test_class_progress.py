@@ -138,3 +138,22 @@ def test_serve_beyond_loopback_prints_the_students_link_and_the_teachers_own(tmp
     assert s.hostname == address == t.hostname and s.port == t.port and t.path == "/class"
     tokens = [urllib.parse.parse_qs(u.query)["token"][0] for u in (s, t)]
     assert all(tokens) and tokens[0] != tokens[1]  # the teacher's is not the students'
+
+
+def test_a_finished_run_counts_as_taking_part_until_it_is_written(tmp_path, rows):
+    from app.lab.class_files import LOCK
+    from app.lab.safe_files import exclusive
+    from tests.support.waiting import until
+
+    cd = ClassDir(tmp_path)
+    with exclusive(tmp_path / LOCK):  # another server writing: this run waits for the lock
+        future = cd.submit(FinishedRun("III", "human", rows))
+        n = len(rows)
+        assert running(tmp_path) == [Progress("human", n, n, "saving")]
+        with pytest.raises(ClassBusy):
+            cd.new_class()  # in this process too (its lock is held here: the test's)
+        assert not future.done()
+    assert future.result(timeout=30).startswith("p")
+    until(lambda: running(tmp_path) == [], 10, "the marker gone once written")
+    assert cd.counts()["human"] == 1
+    cd.close()

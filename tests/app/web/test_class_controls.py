@@ -140,7 +140,11 @@ def test_a_new_class_is_a_post_of_the_teacher_refused_while_a_run_is_on(front, k
     form = b"confirm=yes"
     kind = {"Content-Type": "application/x-www-form-urlencoded"}
     assert _post(server.port, "/class/new?token=sesame", form, **kind).status == 403
-    assert get(server.port, "/class/new?token=teach").status == 405  # never a GET
+    ask = get(server.port, "/class/new?token=teach")  # a GET only asks
+    assert ask.status == 200 and b'<form class="new" method="post" action="/class/new">' in ask.body
+    assert b"The 3 participants who finished" in ask.body and b"Nothing is deleted" in ask.body
+    assert get(server.port, "/class/new?token=sesame").status == 403
+    assert (folder / "trials.csv").exists()
     assert _post(server.port, "/?token=teach", form, **kind).status == 405
     r = _post(server.port, "/class/new?token=teach", b"x" * 5000, **kind)
     assert r.status == 400  # a body past the limit: malformed, nothing moved

@@ -50,7 +50,7 @@ def test_the_page_shows_who_finished_each_setting_and_the_tests(klass):
     assert "pseudo-haptics" in page.lower() and "mouse or a tablet" in page
     assert "not the paper&#x27;s devices" in page  # escaped, as every value
     assert not re.search(r"src=|https?://|@import|<script|<link", page)  # nothing loaded
-    assert re.findall(r'href="([^"]*)"', page) == ["/class/trials.csv"]  # the one download
+    assert re.findall(r'href="([^"]*)"', page) == ["/class/trials.csv", "/class/new"]  # links
     for name, s in summary["settings"].items():
         row = cells(page, name)
         assert row[1] == str(s["n"]) and s["n"] == 6  # 2 people x 3 targets
