@@ -23,7 +23,8 @@ The model is Jupyter's (a local web app that can be opened to a network):
 - **Malformed HTTP** (not an HTTP/1.1 GET or a POST, or a request target with bytes that are
   not ASCII): 400 with one line. websockets closes
   a connection whose request it cannot parse without an answer (and logs two
-  tracebacks); `answering` queues the 400 before that close. A connection
+  tracebacks); `answering` (app/web/server/bad_requests.py) queues the 400 before
+  that close. A connection
   closed before it sent a whole request (a port probe, a browser's preconnect)
   gets nothing, and no line. Each kind of refusal is one log line, at most one
   a second (`log_refusal`).
@@ -42,22 +43,21 @@ connection the 400 for malformed HTTP (`FrontDoor.connections`).
 
 from __future__ import annotations
 
-import contextlib
 import contextvars
 import hmac
 import http
 import ipaddress
 import logging
 import secrets
-import socket
 import threading
 import urllib.parse
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from app.telemetry.viewer import url_host
+from app.web.server.bad_requests import BAD_REQUEST, answering  # noqa: F401  (importable here)
 from app.web.server.join import shared_host
-from app.web.server.posts import accept_posts, is_post
+from app.web.server.posts import is_post
 from app.web.server.quiet_log import log_refusal
 
 log = logging.getLogger(__name__)
@@ -66,12 +66,10 @@ log = logging.getLogger(__name__)
 CONNECTION: contextvars.ContextVar[object | None] = contextvars.ContextVar(
     "haptic_guide_connection", default=None
 )
-BAD_REQUEST = "haptic-guide: bad request: this server answers HTTP/1.1 GET requests only.\n"
 NOT_ASCII = (
     "haptic-guide: bad request: the request target has bytes that are not ASCII "
     "(percent-encode them: %E9).\n"
 )
-REASON_CHARS = 120  # of the parser's reason in the log line, at most
 LOOPBACK_NAMES = ("localhost", "127.0.0.1", "::1")
 TOKEN_BYTES = 18  # random join token: 24 URL-safe characters
 
@@ -327,42 +325,3 @@ def start_viser(door: FrontDoor, port: int, *, next_free_port: bool = False, **k
         raise PortInUse(f"port {port} on {door.host} is in use (--port 0 or auto: a free one)")
     door.port = server.get_port()
     return server
-
-
-def answering(connection_class: type, refuse: Callable[[object, str], None]) -> Callable:
-    """A factory of `connection_class` whose connections answer a request that cannot be
-    parsed with a 400 (and call `refuse(peer address or None, reason)`)."""
-    from websockets.exceptions import InvalidMessage
-    from websockets.protocol import State
-    from websockets.server import ServerProtocol
-
-    def create(*args, **kwargs):
-        # The protocol is patched before the connection exists: the threaded server's
-        # connection starts reading in its constructor.
-        protocol = next(a for a in args if isinstance(a, ServerProtocol))
-        accept_posts(protocol)  # POST to the teacher's controls (app/web/server/posts.py)
-        sock = next((a for a in args if isinstance(a, socket.socket)), None)  # threaded
-        made: list = []
-        send_eof = protocol.send_eof
-
-        def peer() -> object:
-            with contextlib.suppress(OSError):
-                return made[0].remote_address if made else sock.getpeername()
-            return None
-
-        def answer_then_eof() -> None:
-            # The parser calls send_eof when the request cannot be parsed (InvalidMessage).
-            failed = protocol.handshake_exc
-            if protocol.state is State.CONNECTING and isinstance(failed, InvalidMessage):
-                cause = failed.__cause__
-                if not isinstance(cause, EOFError):  # a whole request came, and it is bad
-                    response = protocol.reject(http.HTTPStatus.BAD_REQUEST, BAD_REQUEST)
-                    protocol.writes.append(response.serialize())
-                    refuse(peer(), f"malformed HTTP ({str(cause)[:REASON_CHARS]!r})")
-            send_eof()
-
-        protocol.send_eof = answer_then_eof
-        made.append(connection_class(*args, **kwargs))
-        return made[0]
-
-    return create

@@ -5,11 +5,11 @@ websockets 16 answers plain HTTP through `process_request`, but its request pars
 changes the class's folder (`POST /class/new`) must not be a GET: a link, a
 prefetch or a crawler would trigger it. `accept_posts(protocol)` gives one
 connection's protocol (`websockets.server.ServerProtocol`, before any data has
-come) a parser that reads a request starting with `POST ` itself (its headers,
-then a body of at most `MAX_BODY` bytes, read and dropped) and hands it on as a
-`Posted` request; anything else goes to websockets' own parser, untouched. The
-front door (app/web/server/gate.py) routes a `Posted` request only to its
-`post_routes`: a POST elsewhere is a 405.
+come) a parser that reads a POST to one of `POST_PATHS` itself (its headers, then
+a body of at most `MAX_BODY` bytes, read and dropped) and hands it on as a `Posted`
+request; anything else (a POST elsewhere too: a 400, as before) goes to websockets'
+own parser, untouched. The front door (app/web/server/gate.py) routes a `Posted`
+request only to its `post_routes`: a server without that route answers 405.
 """
 
 from __future__ import annotations
@@ -20,6 +20,8 @@ from collections.abc import Generator
 from websockets.http11 import Request
 
 MAX_BODY = 4096  # bytes of a POST's body (a form's few fields), at most
+MAX_LINE = 8192  # bytes of a request line looked at, at most (websockets' own limit)
+POST_PATHS = frozenset({"/class/new"})  # the paths a POST may go to (any other: a 400)
 _POST = b"POST "
 
 
@@ -46,9 +48,9 @@ def _parse(protocol) -> Generator[None]:
     from websockets.server import ServerProtocol
 
     reader = protocol.reader
-    while len(reader.buffer) < len(_POST) and b"\n" not in reader.buffer and not reader.eof:
+    while b"\n" not in reader.buffer and len(reader.buffer) < MAX_LINE and not reader.eof:
         yield
-    if not reader.buffer.startswith(_POST):
+    if not _is_ours(bytes(reader.buffer[: reader.buffer.find(b"\n") + 1 or MAX_LINE])):
         yield from ServerProtocol.parse(protocol)  # websockets' own: GET, or its 400
         return
     try:
@@ -64,6 +66,14 @@ def _parse(protocol) -> Generator[None]:
         yield
     protocol.events.append(request)
     yield from Protocol.parse(protocol)
+
+
+def _is_ours(line: bytes) -> bool:
+    """A request line `POST <one of POST_PATHS>[?query] ...`."""
+    if not line.startswith(_POST):
+        return False
+    target = line[len(_POST) :].split(b" ", 1)[0]
+    return target.split(b"?", 1)[0].decode("ascii", "replace") in POST_PATHS
 
 
 def _read_post(reader) -> Generator[None, None, Posted]:

@@ -145,7 +145,7 @@ def test_a_new_class_is_a_post_of_the_teacher_refused_while_a_run_is_on(front, k
     assert b"The 3 participants who finished" in ask.body and b"Nothing is deleted" in ask.body
     assert get(server.port, "/class/new?token=sesame").status == 403
     assert (folder / "trials.csv").exists()
-    assert _post(server.port, "/?token=teach", form, **kind).status == 405
+    assert _post(server.port, "/?token=teach", form, **kind).status == 400  # only /class/new
     r = _post(server.port, "/class/new?token=teach", b"x" * 5000, **kind)
     assert r.status == 400  # a body past the limit: malformed, nothing moved
     (folder / RUNNING).mkdir(exist_ok=True)
@@ -165,3 +165,13 @@ def test_a_new_class_is_a_post_of_the_teacher_refused_while_a_run_is_on(front, k
     page = get(server.port, f"/class?token=teach&moved={name}").body.decode()
     assert "No participant has finished yet" in page and f"{name}/ of the class folder" in page
     assert "People who finished: 0." in page and 'class="plot"' not in page
+
+
+def test_a_post_to_a_server_without_a_class_is_a_405():
+    server = FrontServer("127.0.0.1", 0, None)
+    server.serve(_Pool())
+    try:
+        r = _post(server.port, "/class/new", b"confirm=yes")
+        assert r.status == 405 and b"takes GET only" in r.body
+    finally:
+        server.stop()
