@@ -63,6 +63,9 @@ class WorldFeed:
     Called on the batch's thread with each batch of samples, it forwards them
     and, by looking at the world (safe there: that thread owns it), logs
     setting changes (at the batch's first sample) and trial starts and ends.
+    While the world runs a protocol (Take part), and in the batch it ends in, the
+    telemetry is blind (`Telemetry.blind`): a live viewer sees nothing of the run,
+    the file everything.
     """
 
     def __init__(self, telemetry: Telemetry, get_world, scene: str = "") -> None:
@@ -73,11 +76,15 @@ class WorldFeed:
         self._setting = None
         self._results = None  # (task, number of results seen)
         self._running = False
+        self._protocol = False  # a protocol ran at the end of the last batch
 
     def __call__(self, samples: list[Sample]) -> None:
         if not samples:
             return
         tel, world = self.telemetry, self.get_world()
+        protocol = protocol_running(world)
+        tel.blind(protocol or self._protocol)  # the batch a run ends in holds its samples
+        self._protocol = protocol
         if world is not self._world:
             if self._world is not None:
                 tel.rebase(samples[0].t)  # a new world restarts its clock: keep time going
@@ -103,6 +110,12 @@ class WorldFeed:
             tel.trials.abort(samples[-1].t)  # reset or scene change mid-trial
         self._results = (task, len(results))
         self._running = running
+
+
+def protocol_running(world: object) -> bool:
+    """Whether the world runs a protocol now (app/realtime/protocol.py: its setting hidden)."""
+    run = world.protocol
+    return run is not None and run.status == "running"
 
 
 def recording_path(folder: str | os.PathLike[str], label: str = "session") -> Path:

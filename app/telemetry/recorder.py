@@ -79,7 +79,8 @@ class Telemetry:
     plots=False logs the schema only (no |f|, |e|, limits, workspace); blueprint
     sends the teaching layout. Trials are marked through `trials`
     (`app.telemetry.trials.TrialMarks`). `log_settings` and `trials` may be used
-    from any thread.
+    from any thread. `blind(True)` keeps everything from the live streams (a viewer
+    watching) while the file gets it all: a protocol's setting stays hidden.
     """
 
     def __init__(
@@ -107,6 +108,8 @@ class Telemetry:
         self._limits = NO_LIMITS
         self._time = _Timeline()
         self._closed = False
+        self._blind = False  # the live streams get nothing (see `blind`)
+        self._live_settings: dict[str, object] | None = None  # as the live streams last saw them
         self.trials = TrialMarks(self._lock, self._mark_trial)
         # With a flusher thread, extend only buffers (up to a cap that bounds memory).
         self._buffer_rows = (
@@ -203,7 +206,7 @@ class Telemetry:
         if len(a) == 0 or self._closed or not self.enabled:
             return
         self._time.last_ns = self._time.ns(a[-1, _T])
-        for s in self._streams:
+        for s in self._open_streams():
             s.queue(a)
 
     def _send_due(self, *, force: bool) -> None:
@@ -225,9 +228,34 @@ class Telemetry:
         s.send_rest(a, ns, times, tau=self._has_tau, limits=limits)
 
     def _log(self, path: str, *parts: object, t_ns: int | None = None) -> None:
-        """rr.log to every stream: static when t_ns is None, else at sim time t_ns."""
-        for s in self._streams:
+        """rr.log to every open stream: static when t_ns is None, else at sim time t_ns."""
+        for s in self._open_streams():
             s.log(path, *parts, t_ns=t_ns)
+
+    def _open_streams(self) -> list[Stream]:
+        """The streams that get what is logged now: all but the live ones while blind."""
+        return [s for s in self._streams if not (self._blind and s.live)]
+
+    # -- blind while a protocol runs -------------------------------------------
+
+    def blind(self, on: bool) -> None:
+        """While on, the live streams get nothing (no samples, settings, limits or trial
+        marks); the file still gets everything. Turned off, the live streams are told
+        the settings as they are now, if they changed meanwhile (at the newest sample)."""
+        with self._lock:
+            if bool(on) == self._blind or self._closed or not self.enabled:
+                return
+            self._send_due(force=True)  # what is queued came before the switch
+            self._blind = bool(on)
+            new, old = self._settings, self._live_settings
+            if self._blind or new is None or new == old:
+                return
+            path, parts = settings_entry(old, new, settings_changes(old, new))
+            t_ns = None if old is None else (self._time.last_ns or 0)
+            for s in self._streams:
+                if s.live:
+                    s.log(path, *parts, t_ns=t_ns)
+            self._live_settings = new
 
     # -- settings and trial marks -----------------------------------------------
 
@@ -249,6 +277,8 @@ class Telemetry:
             self._limits = limits_of(settings)
             if not self.enabled:
                 return
+            if not self._blind:
+                self._live_settings = settings
             path, parts = settings_entry(old, settings, changed)
             if old is None:
                 self._log(path, *parts)
@@ -259,7 +289,7 @@ class Telemetry:
                 t_ns = self._time.last_ns if self._time.last_ns is not None else 0
             self._log(path, *parts, t_ns=t_ns)
             if self._plots:
-                for s in self._streams:
+                for s in self._open_streams():
                     if s.plots.limits_sent:
                         s.plots.send_limits(np.array([t_ns], dtype=np.int64), self._limits)
 

@@ -122,7 +122,7 @@ def open_streams(
     if live:
         port = grpc_port or free_port(host)
         sink = rr.GrpcServerSink(bind_ip=host, port=port, server_memory_limit=server_memory_limit)
-        streams.append(Stream(recording(application_id, recording_id, sink), flush_rows))
+        streams.append(Stream(recording(application_id, recording_id, sink), flush_rows, live=True))
         grpc_uri = f"rerun+http://{url_host(host)}:{port}/proxy"
     if record is not None:
         path = Path(record)

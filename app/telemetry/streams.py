@@ -20,8 +20,11 @@ _SAT = COLUMN["saturated"]
 class Stream:
     """One RecordingStream with its own batch size and decimation state."""
 
-    def __init__(self, rec: rr.RecordingStream, batch_rows: int, every: int = 1) -> None:
+    def __init__(
+        self, rec: rr.RecordingStream, batch_rows: int, every: int = 1, *, live: bool = False
+    ) -> None:
         self.rec = rec
+        self.live = live  # a viewer may be watching (a gRPC server), not a file
         self.batch_rows = batch_rows
         self.every = every  # keep every n-th sample (1: all of them)
         self.phase = 0  # samples queued, mod every
