@@ -86,7 +86,8 @@ class Sample(NamedTuple):
 
 
 def samples_to_array(samples: list[Sample]) -> np.ndarray:
-    """Stack samples into an (n, len(FIELDS)) float64 array, columns as FIELDS."""
-    if not samples:
+    """Stack samples (or an array of them) into an (n, len(FIELDS)) float64 array,
+    columns as FIELDS."""
+    if len(samples) == 0:
         return np.empty((0, len(FIELDS)))
     return np.asarray(samples, dtype=np.float64)

@@ -1,11 +1,16 @@
 """Adding one finished participant to a class's folder: check the run, give it an id,
-write its .rrd, then commit its rows to trials.csv, then its results (the order of
-app/lab/class_dir.py's docstring). Called under the folder's lock."""
+write its .rrd to a hidden temp file, commit its rows to trials.csv, rename the .rrd
+into place, then its results (the order of app/lab/class_dir.py's docstring): a kill
+at any moment leaves no .rrd without its rows: at worst their rows and the .rrd
+still in its (whole) temp file, which the next `ClassDir` renames into place
+(`finish_pending`). Called under the folder's lock."""
 
 from __future__ import annotations
 
 import io
 import logging
+import os
+import re
 import secrets
 from collections.abc import Mapping
 from pathlib import Path
@@ -22,12 +27,33 @@ from app.lab.class_files import (
 )
 from app.lab.class_results import write_results
 from app.lab.outputs import write_recording
-from app.lab.safe_files import fsync_dir, replace_whole
+from app.lab.safe_files import fsync_dir, replace_whole, synced_temp
 from app.lab.trial_row import CLASS_FIELDS, CSV_FIELDS, KINDS, csv_lines
 
 log = logging.getLogger(__name__)
 
 ID_BYTES = 4  # random bytes of a participant id: "p" + 8 hex digits
+_PENDING = re.compile(r"^\.(p[0-9a-f]{8})\.rrd\.[0-9a-f]{8}\.tmp$")  # a .rrd's temp file
+
+
+def finish_pending(f: Folder) -> list[str]:
+    """Under the lock, before the stale temp files go: each participant's .rrd that a
+    kill left in its temp file after their rows were committed is renamed into place
+    (it was whole and fsynced before the rows); their ids."""
+    pending = [(m.group(1), e) for e in f.path.iterdir() if (m := _PENDING.match(e.name))]
+    if not pending:
+        return []
+    text = read_text(f.path / TRIALS)
+    rows = parse_trials(io.StringIO(text), str(f.path / TRIALS)) if text else []
+    have = {r["participant"] for r in rows}
+    done = []
+    for pid, tmp in pending:
+        path = f.path / f"{pid}.rrd"
+        if pid in have and not path.exists():
+            _into_place(tmp, path)
+            done.append(pid)
+            log.info("class %s: %s's recording put in place after a crash", f.experiment, pid)
+    return done
 
 
 def add_run(f: Folder, run: FinishedRun) -> str:
@@ -49,7 +75,7 @@ def add_run(f: Folder, run: FinishedRun) -> str:
         ({**r, "participant": pid, "kind": run.kind} for r in rows), CLASS_FIELDS, False
     )
     added = parse_trials(io.StringIO(HEADER + body), f"the rows of {pid}")
-    recording = _record(f, pid, run.recorded)
+    recording = _record(f, pid, run.recorded)  # a temp file until the rows are in
     if old_text and not old_text.endswith("\n"):
         old_text += "\n"
     try:
@@ -59,6 +85,8 @@ def add_run(f: Folder, run: FinishedRun) -> str:
         if recording is not None:
             recording.unlink(missing_ok=True)
         raise
+    if recording is not None:
+        _into_place(recording, f.path / f"{pid}.rrd")
     try:
         write_results(f, old + added)
     except Exception:  # the participant is saved; the next one redoes these
@@ -110,9 +138,20 @@ def _new_id(f: Folder, taken: set[str]) -> str:
             return pid
 
 
+def _into_place(tmp: Path, path: Path) -> None:
+    """The participant's .rrd, once their rows are committed (a failure loses only it)."""
+    try:
+        os.replace(tmp, path)
+        fsync_dir(path.parent)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        log.warning("%s: its trials are saved, its recording is not: %s", path.name, exc)
+
+
 def _record(f: Folder, pid: str, recorded: tuple) -> Path | None:
-    """DIR/<pid>.rrd of the measured trials within the cap, or None (no trials, or no
-    recording could be written: the trials are saved without one)."""
+    """A hidden temp file (fsynced) holding DIR/<pid>.rrd of the measured trials within
+    the cap, or None (no trials, or no recording could be written: the trials are
+    saved without one)."""
     if not recorded:
         return None
     path = f.path / f"{pid}.rrd"
@@ -122,7 +161,7 @@ def _record(f: Folder, pid: str, recorded: tuple) -> Path | None:
         kept.append(write_recording(tmp, f.experiment, recorded, f.max_recording_bytes))
 
     try:
-        replace_whole(path, write)
+        tmp = synced_temp(path, write)
     except Exception as exc:
         log.warning("class %s: no recording of %s: %s", f.experiment, pid, exc)
         return None
@@ -135,4 +174,4 @@ def _record(f: Folder, pid: str, recorded: tuple) -> Path | None:
             len(recorded),
             f.max_recording_bytes / 1e6,
         )
-    return path
+    return tmp

@@ -23,9 +23,12 @@ servers (processes) on one DIR never interleave rows; trials.csv is re-read and 
 header re-checked under the lock (other columns: refused, never rewritten). Every
 file is written to a hidden temp file in DIR (`.NAME.XXXXXXXX.tmp`), fsynced, then
 `os.replace`d: a crash or a signal at any moment leaves every file whole and loses
-at most the participant being written. The order is the .rrd, trials.csv (the
-commit), the plots, tables.txt, summary.json; a `ClassDir` opened on DIR removes
-stale temp files and redoes the summary, tables and plots if a crash left them
+at most the participant being written. The order is the .rrd (to its temp file),
+trials.csv (the commit), the .rrd renamed into place, the plots, tables.txt,
+summary.json: no .rrd is ever without its rows. A `ClassDir` opened on DIR puts a
+.rrd whose rename a crash cut off into place (`finish_pending`), removes the other
+stale temp files (a running participant's spooled samples among them,
+app/lab/spool.py) and redoes the summary, tables and plots if a crash left them
 behind trials.csv.
 
 `ClassDir` is the writer thread and the locks; the jobs are modules of their own:
@@ -41,7 +44,7 @@ import logging
 import os
 import threading
 
-from app.lab.class_commit import add_run
+from app.lab.class_commit import add_run, finish_pending
 from app.lab.class_files import (  # noqa: F401  (the class folder's names, importable here)
     LOCK,
     ClassDirError,
@@ -92,6 +95,7 @@ class ClassDir:
         self._reader = TrialsReader(self.path, self.experiment)
         self._writer = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="class-writer")
         with self._add_lock, exclusive(self.path / LOCK):
+            finish_pending(self._folder)
             tidy(self._folder)
 
     # -- handing over ------------------------------------------------------------------

@@ -38,14 +38,25 @@ def replace_whole(path: Path, write: Callable[[Path], object], suffix: str = "")
     """`write(tmp)` to a temp file next to `path` (ending in `suffix`: matplotlib takes
     the format from it), fsync it, then `os.replace` it onto `path`. The temp file is
     removed if anything fails (the old `path` stays as it was)."""
-    tmp = temp_path(path, suffix)
+    tmp = synced_temp(path, write, suffix)
     try:
-        write(tmp)
-        _fsync(tmp)
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def synced_temp(path: Path, write: Callable[[Path], object], suffix: str = "") -> Path:
+    """`write(tmp)` to a temp file next to `path`, fsynced; the temp file (the caller
+    renames it onto `path` when it is time). Removed if anything fails."""
+    tmp = temp_path(path, suffix)
+    try:
+        write(tmp)
+        _fsync(tmp)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return tmp
 
 
 def fsync_dir(folder: Path) -> None:

@@ -13,6 +13,11 @@ gets the geometry's countdown with its beeps (the paper's 3 s); a virtual
 participant the experiment's `COUNTDOWN`, so its trials are the ones
 `experiment` computes for the same participant (same seed, index and plan).
 
+A trial's samples go to disk as they come (`app.lab.spool.Spool`, the world's tap: a
+hidden temp file in `spool_dir`, the class's folder), so a running tab holds only a
+few hundred samples; at the end the measured trials are handed on as read-only
+views of that file, which is removed (the views stay readable until dropped).
+
 The setting is hidden while it runs: each trial's result is labelled `HIDDEN`,
 and the page shows only the paper's screen. Stop (`abandon`), any other
 choice on the page, or closing the tab abandons the run: nothing of an
@@ -34,12 +39,12 @@ from dataclasses import dataclass, replace
 
 from app.lab.experiment import COUNTDOWN, EXPERIMENT_TIMEOUT_S
 from app.lab.protocol import trial_plan
+from app.lab.spool import Spool
 from app.lab.trial_row import KINDS, MEASURES, measure_row, new_row
 from app.realtime import drivers
 from scenes.metrics import mean_sd
 from scenes.participant import VirtualParticipant
 from scenes.presets import get_experiment
-from scenes.sample import samples_to_array
 
 HIDDEN = "setting hidden"  # the task's label of a protocol trial (no setting on show)
 _SERIAL = itertools.count(1)
@@ -110,7 +115,8 @@ class Protocol:
     end). seed: of the trial order (default: a random one for a person; 0 for a
     virtual participant); index: the participant's in that cohort (`start` gives
     virtual participants without one the process's next: 0, 1, 2, ...; a class's
-    tab gives its folder's, `ClassDir.next_virtual`).
+    tab gives its folder's, `ClassDir.next_virtual`). spool_dir: where the trials'
+    samples are spooled (the class's folder; None: the system's temp folder).
     """
 
     def __init__(
@@ -123,6 +129,7 @@ class Protocol:
         practice: bool = True,
         timeout: float = EXPERIMENT_TIMEOUT_S,
         on_finish: Callable[[Protocol], None] | None = None,
+        spool_dir=None,
     ) -> None:
         if kind not in KINDS:
             raise ValueError(f"kind must be one of {', '.join(KINDS)}, got {kind!r}")
@@ -152,7 +159,12 @@ class Protocol:
         self.serial = next(_SERIAL)
         self.status, self.note = "running", ""
         self.rows: list[dict] = []  # trials.csv rows (keys CSV_FIELDS), practice included
-        self.recorded: list[tuple] = []  # measured trials: (setting, t0, t1, metrics, samples)
+        # measured trials: (setting, t0, t1, metrics, samples); the samples are the spool's
+        # rows (start, stop) while it runs, a read-only array of them once it is done
+        self.recorded: list[tuple] = []
+        self.spool_dir = spool_dir
+        self._spool: Spool | None = None  # opened at the first trial (see the docstring)
+        self._mark = 0  # the spool's rows when the trial now began
         self._limit = math.floor((self.countdown + timeout) / world.T)
         self._means: tuple = ()  # the participant's means, once the run is done
         self._step = Step()
@@ -190,23 +202,28 @@ class Protocol:
         world.set_setting(self.table[setting])
         world.reset()
         world.task.start_trial(world.t, target, label=HIDDEN, countdown=self.countdown)
-        world.tap = []
+        if self._spool is None:
+            self._spool = Spool(self.spool_dir)
+        self._mark = self._spool.rows
+        world.tap = self._spool
         self._step = replace(self._step, since=world.k, results=len(world.task.results))
 
     def _add_row(self, world, ended: bool) -> None:
         block, setting, target = self.plan[len(self.rows)]
         row = new_row(self.experiment, self.index, block, len(self.rows), setting, target)
-        samples, world.tap = world.tap or [], None
+        world.tap = None
+        spool, start = self._spool, self._mark
         if ended:
             result = world.task.results[-1]
-            measure_row(row, result, samples, world.task)
+            measure_row(row, result, spool.view(start, spool.rows), world.task)
             if block == "main":
-                array = samples_to_array(samples)
                 self.recorded.append((setting, result.t_start, result.t_end, result.metrics(),
-                                      array))  # fmt: skip
+                                      (start, spool.rows)))  # fmt: skip
         else:
             world.task.abort()
             row["timeout"] = True
+        if not (ended and block == "main"):
+            spool.truncate(start)  # only the measured trials are kept
         if self.participant is not None:
             row["submovements"] = self.participant.submovements
         self.rows.append(row)
@@ -223,6 +240,13 @@ class Protocol:
         self._means = self.means() if status == "done" else ()  # the view's, once
         self._step = replace(self._step, stage="over")
         world.tap = None
+        spool, self._spool = self._spool, None
+        if spool is not None:
+            if status == "done":
+                self.recorded = [(*r[:4], spool.view(*r[4])) for r in self.recorded]
+            else:
+                self.recorded = []
+            spool.close()
 
     def means(self) -> tuple:
         """(setting, measure, mean, sd, n) of this participant's measured trials."""

@@ -95,8 +95,8 @@ class Page:
 
     def __init__(self, client: viser.ClientHandle, session: Session,
                  class_experiment: str | None = None, on_finish=None,
-                 next_virtual=None) -> None:  # fmt: skip
-        """class_experiment, on_finish, next_virtual: for the Take part folder
+                 next_virtual=None, spool_dir=None) -> None:  # fmt: skip
+        """class_experiment, on_finish, next_virtual, spool_dir: for the Take part folder
         (`ProtocolPanel`)."""
         self.client = client
         self.session = session
@@ -110,7 +110,7 @@ class Page:
         self.workspace = Workspace(client)
         self.panel_folded = False  # the panel was minimized for a narrow canvas (once)
         self._plots_still = False  # the plots were drawn while nothing moved
-        self._build_panel(class_experiment, on_finish, next_virtual)
+        self._build_panel(class_experiment, on_finish, next_virtual, spool_dir)
         client.camera.on_update(lambda _camera: self.touch())
 
     def touch(self) -> None:
@@ -121,7 +121,8 @@ class Page:
 
     # ----------------------------------------------------------- panel
 
-    def _build_panel(self, class_experiment: str | None, on_finish, next_virtual) -> None:
+    def _build_panel(self, class_experiment: str | None, on_finish, next_virtual,
+                     spool_dir) -> None:  # fmt: skip
         gui = self.client.gui
         gui.configure_theme(control_width="medium", show_logo=False)
         gui.main_panel.dock_right()  # beside the workspace, not over it
@@ -131,7 +132,8 @@ class Page:
         self.drags = Drags(ctx, self.workspace)
         self.status = StatusLine(gui)
         with gui.add_folder("Take part", expand_by_default=class_experiment is not None):
-            self.take_part = ProtocolPanel(ctx, class_experiment, on_finish, next_virtual)
+            self.take_part = ProtocolPanel(ctx, class_experiment, on_finish, next_virtual,
+                                           spool_dir)  # fmt: skip
         self.folders = []  # hidden while a protocol runs
         with self._folder("Trial"):
             self.trial = TrialPanel(ctx)

@@ -84,7 +84,8 @@ class TabApp:
         )
         self.class_dir = class_dir  # the class's folder: finished Take part runs go there
         self.page = Page(client, self.session, class_dir.experiment if class_dir else None,
-                         self._finished, class_dir.next_virtual if class_dir else None)  # fmt: skip
+                         self._finished, class_dir.next_virtual if class_dir else None,
+                         class_dir.path if class_dir else None)  # fmt: skip
         self.recorder: TabRecorder | None = None
         if recordings is not None:
             self.recorder = TabRecorder(
@@ -176,7 +177,7 @@ class TabApp:
         from app.lab.class_dir import FinishedRun
 
         done = FinishedRun(run.experiment, run.kind, tuple(run.rows), tuple(run.recorded))
-        run.recorded = []  # the samples (~1 MB a trial) go with the run, not with the tab
+        run.recorded = []  # the views of the samples go with the run, not with the tab
 
         def said(fut) -> None:
             exc = fut.exception()

@@ -419,8 +419,10 @@ def test_a_signal_at_any_moment_leaves_every_file_whole(tmp_path, results, sig):
         if entry.suffix == ".rrd":
             assert ID.match(entry.stem)
             assert series(read_back(entry)["signals/p"])[0].size > 0  # whole: it reads back
-    for pid in order:
-        assert (folder / f"{pid}.rrd").exists()  # written before its rows
+    for entry in folder.glob("*.rrd"):
+        assert entry.stem in order, f"{entry.name} has no rows"  # renamed after its rows
+    for pid in order:  # each .rrd is in place, or whole in its temp file (put in place below)
+        assert (folder / f"{pid}.rrd").exists() or list(folder.glob(f".{pid}.rrd.*.tmp"))
     summary = json.loads((folder / "summary.json").read_text())
     humans = [pid for pid in order if next(r for r in rows if r["participant"] == pid)["kind"]
               == "human"]  # fmt: skip
@@ -431,6 +433,8 @@ def test_a_signal_at_any_moment_leaves_every_file_whole(tmp_path, results, sig):
 
     cd = ClassDir(folder)  # the next start tidies and catches up
     assert not [e.name for e in folder.iterdir() if is_temp(e.name)]
+    for pid in order:
+        assert series(read_back(folder / f"{pid}.rrd")["signals/p"])[0].size > 0
     assert json.loads((folder / "summary.json").read_text()) == as_json(cd.summary())
     assert cd.summary()["participants"] == len(humans)
 

@@ -36,12 +36,15 @@ class ProtocolPanel:
     class_experiment: the class's experiment (`serve --class`), or None (the tab's
     own); on_finish: given each finished run on the batch's thread (the tab's);
     next_virtual: the class's numbering of its virtual participants
-    (`ClassDir.next_virtual`), or None (the process's, without a class).
+    (`ClassDir.next_virtual`), or None (the process's, without a class); spool_dir:
+    the protocol's (the class's folder, or None).
     """
 
     def __init__(self, ctx: PageContext, class_experiment: str | None = None, on_finish=None,
-                 next_virtual: Callable[[], int] | None = None) -> None:  # fmt: skip
+                 next_virtual: Callable[[], int] | None = None,
+                 spool_dir=None) -> None:  # fmt: skip
         self.ctx = ctx
+        self.spool_dir = spool_dir  # where a run's samples go as they come (the class's folder)
         self.class_experiment = class_experiment
         self.on_finish = on_finish
         self.next_virtual = next_virtual
@@ -84,14 +87,15 @@ class ProtocolPanel:
         if self.ctx.view is None or name is None:
             return
         exp = get_experiment(name)
-        on_finish, index = self.on_finish, None
+        on_finish, index, spool_dir = self.on_finish, None, self.spool_dir
         if kind == "virtual" and self.next_virtual is not None:
             try:  # the class's next one, under its folder's lock (here: not on the loop)
                 index = self.next_virtual()
             except (OSError, ValueError) as exc:
                 return self.ctx.show_error(f"take part: {exc}")
         self.ctx.submit_on(exp.device, exp.task,
-                           lambda w: protocol.start(w, kind=kind, index=index, on_finish=on_finish),
+                           lambda w: protocol.start(w, kind=kind, index=index, on_finish=on_finish,
+                                                    spool_dir=spool_dir),
                            "take part: ", setting="C0")  # fmt: skip
 
     # ----------------------------------------------------------- from the session
