@@ -32,6 +32,7 @@ from `view`).
 from __future__ import annotations
 
 import itertools
+import logging
 import math
 import secrets
 from collections.abc import Callable
@@ -45,6 +46,8 @@ from app.realtime import drivers
 from scenes.metrics import mean_sd
 from scenes.participant import VirtualParticipant
 from scenes.presets import get_experiment
+
+log = logging.getLogger(__name__)
 
 HIDDEN = "setting hidden"  # the task's label of a protocol trial (no setting on show)
 _SERIAL = itertools.count(1)
@@ -203,7 +206,7 @@ class Protocol:
         world.reset()
         world.task.start_trial(world.t, target, label=HIDDEN, countdown=self.countdown)
         if self._spool is None:
-            self._spool = Spool(self.spool_dir)
+            self._spool = _open_spool(self.spool_dir)
         self._mark = self._spool.rows
         world.tap = self._spool
         self._step = replace(self._step, since=world.k, results=len(world.task.results))
@@ -274,6 +277,15 @@ class Protocol:
             note=self.note,
             means=self._means,
         )
+
+
+def _open_spool(folder) -> Spool:
+    """A spool in `folder`, or in the system's temp folder if it cannot be made there."""
+    try:
+        return Spool(folder)
+    except OSError as exc:
+        log.warning("the run's samples go to the system's temp folder, not %s: %s", folder, exc)
+        return Spool(None)
 
 
 # ----------------------------------------------------------------- commands

@@ -1,6 +1,7 @@
 """Blind while running: a rerun client connected to a tab's live stream before Take part
 sees nothing of the run (no samples, no settings, no limits, no trial marks), while
-the tab's recording (`serve --record`) holds all of it.
+the tab's recording (`serve --record`) holds all of it; /stats.json, read all through
+the run, names no setting either (the page's frames: tests/e2e/test_hidden_setting.py).
 
 The server is the real one with `--record PATH --rerun web` (`attach_to_server`), the
 run is Experiment IV's protocol by the virtual participant (12 trials, about 50 s),
@@ -10,13 +11,19 @@ files are read back with rerun's reader.
 
 from __future__ import annotations
 
+import json
+import re
 import urllib.parse
+import urllib.request
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from app.telemetry.feed import attach_to_server
+from app.web.page.panels.guidance import controller_menu
+from app.web.server.load_report import one_server_stats
+from app.web.server.routes import STATS_PATH, stats_route
 from scenes.presets import COMPARISONS
 from tests.support.browser import open_tab, view, wait_for
 from tests.support.live_viewer import live_entities, saving_live
@@ -32,6 +39,13 @@ def grpc_uri_of(tab) -> str:
     wait_for(lambda: tab.links.url, 30, "the tab's live viewer link")
     query = urllib.parse.urlparse(tab.links.url).query
     return urllib.parse.parse_qs(query)["url"][0]
+
+
+def setting_words() -> re.Pattern:
+    """A setting's name (C0-C5), or a law's name or menu label."""
+    names = {w for label, law in controller_menu().items() for w in (label, law) if law != "none"}
+    words = "|".join(re.escape(n) for n in sorted(names))
+    return re.compile(rf"(?<!\w)(C[0-5]|{words})(?!\w)")
 
 
 def temporal_ns(rows: dict, entity: str) -> np.ndarray:
@@ -53,13 +67,22 @@ def test_a_viewer_connected_before_the_run_sees_nothing_of_it(browser, demo_serv
     (tmp_path / "class").mkdir()
     demo = demo_server(class_dir=tmp_path / "class", class_experiment="IV")
     close_all = attach_to_server(demo, SimpleNamespace(record=tmp_path / "tab.rrd", rerun="web"))
+    demo.door.routes[STATS_PATH] = stats_route(demo.door, lambda s: one_server_stats(demo, 8, s))
+    stats_url = f"http://127.0.0.1:{demo.port}{STATS_PATH}"
     page, tab = open_tab(browser, demo)
     live = tmp_path / "live.rrd"
     with saving_live(grpc_uri_of(tab), live):
         wait_for(lambda: "signals/p" in live_entities(live), 60, "the live samples before the run")
         page.locator(f'[id="{tab.page.take_part.gui_virtual._impl.uuid}"]').click()
-        wait_for(lambda: (p := view(tab).protocol) is not None and p.status == "done", RUN_S,
-                 "the virtual participant's run done", every=0.2)  # fmt: skip
+        stats = []
+
+        def done() -> bool:  # meanwhile, /stats.json as a student's browser gets it
+            p = view(tab).protocol
+            if p is not None and p.status == "running":
+                stats.append(urllib.request.urlopen(stats_url, timeout=30).read().decode())
+            return p is not None and p.status == "done"
+
+        wait_for(done, RUN_S, "the virtual participant's run done", every=1.0)
         # After the run the live stream goes on: the client has it once samples arrive again.
         n0 = len(temporal_ns(read_back(live), "signals/p"))
         wait_for(lambda: len(temporal_ns(read_back(live), "signals/p")) > n0, 60,
@@ -91,3 +114,7 @@ def test_a_viewer_connected_before_the_run_sees_nothing_of_it(browser, demo_serv
     for r in seen.get("session/changes", []):
         assert r["_ns"] > run_end, f"a change of setting at {r['_ns']} ns reached the viewer"
     assert "setting hidden" not in strings_in(seen)
+
+    assert len(stats) > 10 and all(json.loads(text)["n_sessions"] == 1 for text in stats)
+    leaks = [m.group(0) for text in stats if (m := setting_words().search(text))]
+    assert not leaks, f"/stats.json named {leaks[:5]} during the run"

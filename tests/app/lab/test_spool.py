@@ -72,3 +72,13 @@ def test_a_run_spools_in_the_folder_and_hands_on_its_samples(tmp_path):
     assert other.rows == run.rows
     for a, b in zip(run.recorded, other.recorded, strict=True):
         assert a[:4] == b[:4] and np.array_equal(a[4], b[4], equal_nan=True)
+
+
+def test_a_folder_that_cannot_take_the_spool_loses_nothing(tmp_path, caplog):
+    world = build_world("B", "tracking", "C2")
+    run = protocol.start(world, kind="virtual", practice=False, spool_dir=tmp_path / "gone")
+    while run.status == "running":
+        world.step()
+    assert run.status == "done" and len(run.recorded) == 6
+    assert all(len(r[4]) > 0 for r in run.recorded)
+    assert "system's temp folder" in caplog.text
