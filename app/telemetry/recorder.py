@@ -25,6 +25,7 @@ from app.telemetry.entries import infer_has_tau, settings_changes, settings_entr
 from app.telemetry.plots import NO_LIMITS, STYLES, limits_of, styles
 from app.telemetry.schema import COLUMN, TAU, TAU_COLUMNS, sim_time_ns
 from app.telemetry.streams import Stream
+from app.telemetry.timeline import Timeline
 from app.telemetry.trials import TrialMarks, trial_entries
 from app.telemetry.viewer import ViewerProcess
 from scenes.sample import FIELDS, Sample
@@ -40,26 +41,6 @@ def check_flush_interval(flush_interval_s: float | None) -> None:
     """ValueError unless the flush interval is > 0 s (or None)."""
     if flush_interval_s is not None and not (0 < flush_interval_s < math.inf):
         raise ValueError(f"flush_interval_s must be > 0 s or None, got {flush_interval_s!r}")
-
-
-class _Timeline:
-    """World time (s) -> `sim_time` (ns), kept going when a new world restarts its clock."""
-
-    def __init__(self) -> None:
-        self.offset_ns = 0  # added to world time on the timeline (see `rebase`)
-        self.last_ns: int | None = None  # timeline time of the newest sample queued
-
-    def ns(self, t: float) -> int:
-        return int(sim_time_ns(t)) + self.offset_ns
-
-    def rebase(self, t: float, step: float) -> None:
-        """The next samples restart at world time t (s); if that would go back in time,
-        the timeline continues one step (s) after the newest sample instead."""
-        if self.last_ns is None:
-            return
-        t_ns = int(sim_time_ns(t))
-        if t_ns + self.offset_ns <= self.last_ns:
-            self.offset_ns = self.last_ns + int(sim_time_ns(step)) - t_ns
 
 
 class Telemetry:
@@ -106,7 +87,7 @@ class Telemetry:
         self._buf: list[Sample] = []
         self._settings: dict[str, object] | None = None
         self._limits = NO_LIMITS
-        self._time = _Timeline()
+        self._time = Timeline()
         self._closed = False
         self._blind = False  # the live streams get nothing (see `blind`)
         self._live_settings: dict[str, object] | None = None  # as the live streams last saw them
