@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import gc
 import os
+import shutil
 import sys
 import tempfile
 import threading
@@ -103,6 +104,7 @@ def main() -> int:
     for ws in sockets:
         ws.close()
     server.stop()
+    shutil.rmtree(folder, ignore_errors=True)
     return 0
 
 
