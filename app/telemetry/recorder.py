@@ -25,6 +25,7 @@ from app.telemetry.entries import infer_has_tau, settings_changes, settings_entr
 from app.telemetry.plots import NO_LIMITS, STYLES, limits_of, styles
 from app.telemetry.schema import COLUMN, TAU, TAU_COLUMNS, sim_time_ns
 from app.telemetry.streams import Stream
+from app.telemetry.timeline import Timeline
 from app.telemetry.trials import TrialMarks, trial_entries
 from app.telemetry.viewer import ViewerProcess
 from scenes.sample import FIELDS, Sample
@@ -40,26 +41,6 @@ def check_flush_interval(flush_interval_s: float | None) -> None:
     """ValueError unless the flush interval is > 0 s (or None)."""
     if flush_interval_s is not None and not (0 < flush_interval_s < math.inf):
         raise ValueError(f"flush_interval_s must be > 0 s or None, got {flush_interval_s!r}")
-
-
-class _Timeline:
-    """World time (s) -> `sim_time` (ns), kept going when a new world restarts its clock."""
-
-    def __init__(self) -> None:
-        self.offset_ns = 0  # added to world time on the timeline (see `rebase`)
-        self.last_ns: int | None = None  # timeline time of the newest sample queued
-
-    def ns(self, t: float) -> int:
-        return int(sim_time_ns(t)) + self.offset_ns
-
-    def rebase(self, t: float, step: float) -> None:
-        """The next samples restart at world time t (s); if that would go back in time,
-        the timeline continues one step (s) after the newest sample instead."""
-        if self.last_ns is None:
-            return
-        t_ns = int(sim_time_ns(t))
-        if t_ns + self.offset_ns <= self.last_ns:
-            self.offset_ns = self.last_ns + int(sim_time_ns(step)) - t_ns
 
 
 class Telemetry:
@@ -79,7 +60,8 @@ class Telemetry:
     plots=False logs the schema only (no |f|, |e|, limits, workspace); blueprint
     sends the teaching layout. Trials are marked through `trials`
     (`app.telemetry.trials.TrialMarks`). `log_settings` and `trials` may be used
-    from any thread.
+    from any thread. `blind(True)` keeps everything from the live streams (a viewer
+    watching) while the file gets it all: a protocol's setting stays hidden.
     """
 
     def __init__(
@@ -105,8 +87,10 @@ class Telemetry:
         self._buf: list[Sample] = []
         self._settings: dict[str, object] | None = None
         self._limits = NO_LIMITS
-        self._time = _Timeline()
+        self._time = Timeline()
         self._closed = False
+        self._blind = False  # the live streams get nothing (see `blind`)
+        self._live_settings: dict[str, object] | None = None  # as the live streams last saw them
         self.trials = TrialMarks(self._lock, self._mark_trial)
         # With a flusher thread, extend only buffers (up to a cap that bounds memory).
         self._buffer_rows = (
@@ -203,7 +187,7 @@ class Telemetry:
         if len(a) == 0 or self._closed or not self.enabled:
             return
         self._time.last_ns = self._time.ns(a[-1, _T])
-        for s in self._streams:
+        for s in self._open_streams():
             s.queue(a)
 
     def _send_due(self, *, force: bool) -> None:
@@ -225,9 +209,34 @@ class Telemetry:
         s.send_rest(a, ns, times, tau=self._has_tau, limits=limits)
 
     def _log(self, path: str, *parts: object, t_ns: int | None = None) -> None:
-        """rr.log to every stream: static when t_ns is None, else at sim time t_ns."""
-        for s in self._streams:
+        """rr.log to every open stream: static when t_ns is None, else at sim time t_ns."""
+        for s in self._open_streams():
             s.log(path, *parts, t_ns=t_ns)
+
+    def _open_streams(self) -> list[Stream]:
+        """The streams that get what is logged now: all but the live ones while blind."""
+        return [s for s in self._streams if not (self._blind and s.live)]
+
+    # -- blind while a protocol runs -------------------------------------------
+
+    def blind(self, on: bool) -> None:
+        """While on, the live streams get nothing (no samples, settings, limits or trial
+        marks); the file still gets everything. Turned off, the live streams are told
+        the settings as they are now, if they changed meanwhile (at the newest sample)."""
+        with self._lock:
+            if bool(on) == self._blind or self._closed or not self.enabled:
+                return
+            self._send_due(force=True)  # what is queued came before the switch
+            self._blind = bool(on)
+            new, old = self._settings, self._live_settings
+            if self._blind or new is None or new == old:
+                return
+            path, parts = settings_entry(old, new, settings_changes(old, new))
+            t_ns = None if old is None else (self._time.last_ns or 0)
+            for s in self._streams:
+                if s.live:
+                    s.log(path, *parts, t_ns=t_ns)
+            self._live_settings = new
 
     # -- settings and trial marks -----------------------------------------------
 
@@ -249,6 +258,8 @@ class Telemetry:
             self._limits = limits_of(settings)
             if not self.enabled:
                 return
+            if not self._blind:
+                self._live_settings = settings
             path, parts = settings_entry(old, settings, changed)
             if old is None:
                 self._log(path, *parts)
@@ -259,7 +270,7 @@ class Telemetry:
                 t_ns = self._time.last_ns if self._time.last_ns is not None else 0
             self._log(path, *parts, t_ns=t_ns)
             if self._plots:
-                for s in self._streams:
+                for s in self._open_streams():
                     if s.plots.limits_sent:
                         s.plots.send_limits(np.array([t_ns], dtype=np.int64), self._limits)
 

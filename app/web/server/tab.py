@@ -88,7 +88,8 @@ class TabApp:
         if class_dir is not None:
             self.progress = ProgressFile(class_dir.path)
         self.page = Page(client, self.session, class_dir.experiment if class_dir else None,
-                         self._finished, class_dir.next_virtual if class_dir else None)  # fmt: skip
+                         self._finished, class_dir.next_virtual if class_dir else None,
+                         class_dir.path if class_dir else None)  # fmt: skip
         self.recorder: TabRecorder | None = None
         if recordings is not None:
             self.recorder = TabRecorder(
@@ -180,7 +181,7 @@ class TabApp:
         from app.lab.class_dir import FinishedRun
 
         done = FinishedRun(run.experiment, run.kind, tuple(run.rows), tuple(run.recorded))
-        run.recorded = []  # the samples (~1 MB a trial) go with the run, not with the tab
+        run.recorded = []  # the views of the samples go with the run, not with the tab
 
         def said(fut) -> None:
             exc = fut.exception()
