@@ -42,7 +42,8 @@ def test_a_blind_telemetry_sends_the_live_stream_nothing(tmp_path):
     ns = series(kept["signals/p"])[0]
     assert len(ns) == 3 * N and ((ns >= lo) & (ns <= hi)).sum() == N  # the file: all of it
     assert {r["setting"][0] for r in kept["session/changes"]} == {"C4", "C2"}
-    assert [r["event"] for r in kept["trials"] if r.get("event")] == [["start"], ["end"]]
+    marks = sorted((r for r in kept["trials"] if r.get("event")), key=lambda r: r["_ns"])
+    assert [r["event"] for r in marks] == [["start"], ["end"]]  # chunks come in any order
     for entity, rows in seen.items():  # live: nothing at all in the blind part
         times = np.array([r["_ns"] for r in rows if not r["_static"]], dtype=np.int64)
         assert not ((times >= lo) & (times <= hi)).any(), entity
