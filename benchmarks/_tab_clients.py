@@ -6,7 +6,9 @@ server's redirect to a worker, if any), opens the page's websocket, sends
 one camera message (viser then counts it as connected: a session starts),
 reads every message the server sends, and drags the tool: a drag start on
 the tool's pad, then drag updates at `DRAG_HZ` along a Lissajous, as a
-hand moving the mouse would. All tabs run on one asyncio loop in one
+hand moving the mouse would. It notes when each of the tool's position
+updates (`SetPositionMessage` of `TOOL`) arrived: the refreshes a student
+sees (`refreshes`). All tabs run on one asyncio loop in one
 process (`run_tabs`), so the client side costs little of the machine.
 """
 
@@ -28,6 +30,7 @@ from benchmarks._viser_client import CAMERA
 
 DRAG_HZ = 20.0  # drag updates per second, per tab
 TOOL_PAD = "/ws/tool/grab"  # the tool's draggable pad (app/web/draw/workspace.py)
+TOOL = "/ws/tool"  # the tool's node: its position updates are the refreshes a student sees
 
 
 def page_of(url: str) -> str:
@@ -93,7 +96,13 @@ class TabCounts:
     stage: str = "redirect"  # how far it got: redirect, connect, page (built), drag or watch
     first_message: float | None = None  # monotonic time
     gaps: list[float] = field(default_factory=list)  # receive gaps > 0.25 s while dragging
+    tool_times: list[float] = field(default_factory=list)  # monotonic times of tool updates
     owner: asyncio.Future | None = None  # resolves to the drag owner
+
+
+def refreshes(tabs: list[TabCounts], a: float, b: float) -> list[float]:
+    """Each tab's tool position updates a second between monotonic times a and b."""
+    return [sum(a <= t < b for t in tab.tool_times) / (b - a) for tab in tabs]
 
 
 async def _receive(ws, counts: TabCounts) -> None:
@@ -104,6 +113,8 @@ async def _receive(ws, counts: TabCounts) -> None:
         counts.bytes += len(frame)
         messages = frame_messages(frame)
         counts.messages += len(messages)
+        if any(m.get("type") == "SetPositionMessage" and m.get("name") == TOOL for m in messages):
+            counts.tool_times.append(now)
         if not counts.owner.done():
             owner = drag_owner(messages)
             if owner is not None:

@@ -33,7 +33,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from app.telemetry.viewer import free_port  # noqa: E402
-from benchmarks._tab_clients import TOOL_PAD, run_tabs  # noqa: E402
+from benchmarks._tab_clients import TOOL, TOOL_PAD, refreshes, run_tabs  # noqa: E402
 from benchmarks.serve_sessions import STAGGER, cpu_seconds  # noqa: E402
 
 FRAME_HZ = 30.0  # frames a second to every tab (our workspace's rate)
@@ -53,7 +53,8 @@ def serve(port: int, k: int) -> None:
     @server.on_client_connect
     def _(client) -> None:
         sc = client.scene
-        nodes = [sc.add_icosphere(f"/n{i}", radius=0.002, color=(0, 0, 0)) for i in range(k)]
+        names = [TOOL, *(f"/n{i}" for i in range(1, k))]  # the tabs count the tool's updates
+        nodes = [sc.add_icosphere(name, radius=0.002, color=(0, 0, 0)) for name in names]
         pad = sc.add_cylinder(TOOL_PAD, radius=0.012, height=0.0005, color=(30, 90, 255))
         pad.on_drag(lambda event: None)  # the drag messages reach a handler, as on our page
         with lock:
@@ -91,9 +92,9 @@ def run(k: int, n: int, seconds: float) -> dict:
 
         def measure() -> None:
             time.sleep(n * STAGGER + DRAG_AFTER + 1.0)  # one second into the drags
-            marks["a"] = (cpu_seconds(proc.pid), time.perf_counter())
+            marks["a"] = (cpu_seconds(proc.pid), time.perf_counter(), time.monotonic())
             time.sleep(seconds)
-            marks["b"] = (cpu_seconds(proc.pid), time.perf_counter())
+            marks["b"] = (cpu_seconds(proc.pid), time.perf_counter(), time.monotonic())
 
         th = threading.Thread(target=measure, daemon=True)
         th.start()
@@ -103,10 +104,14 @@ def run(k: int, n: int, seconds: float) -> dict:
     finally:
         proc.kill()
         proc.wait(10)
-    (c0, w0), (c1, w1) = marks["a"], marks["b"]
+    (c0, w0, m0), (c1, w1, m1) = marks["a"], marks["b"]
     span = seconds + 1.5 + DRAG_AFTER + n * STAGGER
+    seen = refreshes(tabs, m0, m1)
+    cpu = (c1 - c0) / (w1 - w0)
     return {
-        "cpu": (c1 - c0) / (w1 - w0),
+        "cpu": cpu,
+        "refresh_min": min(seen),
+        "cpu_per_refresh": cpu / sum(seen) if sum(seen) else float("nan"),  # s
         "frames_s": sum(t.frames for t in tabs) / n / span,
         "msgs_per_frame": sum(t.messages for t in tabs) / max(1, sum(t.frames for t in tabs)),
         "errors": [t.error for t in tabs if t.error][:3],
@@ -143,6 +148,8 @@ def main() -> int:
             per_tab.append(r["cpu"] / n)
             print(f"  K {k}, {n:3d} tabs: server CPU {100 * r['cpu']:.0f} % of a core "
                   f"({100 * r['cpu'] / n:.1f} % per tab); per tab {r['frames_s']:.0f} frames/s, "
+                  f"{r['refresh_min']:.1f} refreshes/s (slowest), "
+                  f"{1e3 * r['cpu_per_refresh']:.2f} ms server CPU per refresh, "
                   f"{r['msgs_per_frame']:.1f} messages/frame"
                   f"{'; tab errors: ' + '; '.join(r['errors']) if r['errors'] else ''}",
                   flush=True)  # fmt: skip
