@@ -56,9 +56,10 @@ class Driver(Protocol):
 
 
 def holder(world) -> Driver | None:
-    """The page driver that drives `world`, if any."""
+    """The page driver that drives `world`, if any (no Protocol check for None: it costs
+    tens of microseconds, and every page refresh asks)."""
     driver = world.driver
-    return driver if isinstance(driver, Driver) else None
+    return driver if driver is not None and isinstance(driver, Driver) else None
 
 
 def take(world, make: Callable[[World], D], note: str) -> D:

@@ -9,13 +9,24 @@ GIL. The pages share another loop at the refresh rate. A job that raises is
 logged and reported to its `on_error`; the other jobs go on. A behind-
 schedule loop does not make up lost ticks (each job catches up by itself).
 A job returns False when it had nothing to do (a quiet session); when no job
-of a tick had anything to do, the thread sleeps until `wake()` (new input)
-or `IDLE_WAIT`, and with no jobs at all until one is added.
+of a tick had anything to do, the thread sleeps until `wake()` (new input),
+the next periodic job's time, or `IDLE_WAIT`, and with no jobs at all until one
+is added.
+
+A job added with `every=` (longer than the loop's period) is called at most once
+per `every` s, on the first tick at or after its time (its phase starts when it
+is added, so jobs added at different times spread over the ticks); it is
+not due otherwise; what it returns does not count (its time paces it), and a loop
+whose other jobs have nothing to do sleeps until the next is due.
+The pages' redraws (30 Hz) run this way on the sessions' loop (5 ms): one
+thread steps the worlds and draws the pages in turn, so neither waits for the
+other's lock or the GIL the other holds, and a refresh is never more than a
+tick late.
 
 `shared(job, period)` returns the process's loop of one kind of job (`PHYSICS`:
-the sessions' batches; `REFRESH`: the pages' redraws; `HOUSEKEEPING`: the idle
-checks), keyed by what it runs, never by its period: two kinds of job never share
-a thread because their periods happen to match. It starts its thread on first use.
+the sessions' batches and the pages' redraws; `HOUSEKEEPING`: the idle checks),
+keyed by what it runs, never by its period: two kinds of job never share a thread
+because their periods happen to match. It starts its thread on first use.
 """
 
 from __future__ import annotations
@@ -30,7 +41,8 @@ log = logging.getLogger(__name__)
 
 Job = Callable[[], object]  # returns False when it had nothing to do
 IDLE_WAIT = 0.25  # longest sleep when no job had anything to do, s
-PHYSICS, REFRESH, HOUSEKEEPING = "physics", "refresh", "housekeeping"  # the shared loops' jobs
+SLACK = 0.5  # a periodic job runs on a tick up to this fraction of the period early
+PHYSICS, HOUSEKEEPING = "physics", "housekeeping"  # the shared loops' jobs
 
 
 class Loop:
@@ -55,17 +67,24 @@ class Loop:
         self._clock = clock
         self._sleep = sleep
         self._jobs: dict[Hashable, tuple[Job, Callable[[BaseException], None] | None]] = {}
+        self._every: dict[Hashable, list[float]] = {}  # a periodic job -> [every, next time]
         self._cond = threading.Condition()
         self._current: Hashable | None = None  # the key of the job running now
         self._thread: threading.Thread | None = None
         self._run_thread = run
         self._woken = False
 
-    def add(self, key: Hashable, job: Job, on_error: Callable[[BaseException], None] | None = None
-            ) -> None:  # fmt: skip
-        """Call `job()` every period from the next tick on (replaces a job of the same key)."""
+    def add(self, key: Hashable, job: Job, on_error: Callable[[BaseException], None] | None = None,
+            every: float | None = None) -> None:  # fmt: skip
+        """Call `job()` every period from the next tick on (replaces a job of the same key);
+        `every`: at most once per `every` s instead (s, >= the period)."""
+        if every is not None and not (every >= self.period and math.isfinite(every)):
+            raise ValueError(f"every must be >= the period {self.period!r} s, got {every!r}")
         with self._cond:
             self._jobs[key] = (job, on_error)
+            self._every.pop(key, None)
+            if every is not None:
+                self._every[key] = [every, self._clock()]
             if self._run_thread and (self._thread is None or not self._thread.is_alive()):
                 self._thread = threading.Thread(target=self._run, name=self.name, daemon=True)
                 self._thread.start()
@@ -76,6 +95,7 @@ class Loop:
         end = time.monotonic() + timeout
         with self._cond:
             self._jobs.pop(key, None)
+            self._every.pop(key, None)
             while (
                 self._current == key
                 and threading.current_thread() is not self._thread
@@ -103,18 +123,20 @@ class Loop:
         return not self._run_thread or (self._thread is not None and self._thread.is_alive())
 
     def run_once(self) -> bool:
-        """One tick: call every job once, in order. True if any had something to do
-        (returned anything but False, or raised)."""
+        """One tick: call every job once, in order (a periodic one if it is due). True if
+        any had something to do (returned anything but False, or raised; a periodic
+        job's return does not count: its own time paces it)."""
         with self._cond:
             jobs = list(self._jobs.items())
         busy = False
         for key, (job, on_error) in jobs:
             with self._cond:
-                if key not in self._jobs:  # removed during this tick
+                if key not in self._jobs or not self._due(key):  # removed, or not its time
                     continue
                 self._current = key
             try:
-                busy |= job() is not False
+                done = job()
+                busy |= key not in self._every and done is not False  # (periodic: paced)
             except Exception as exc:  # one job's failure never stops the others
                 busy = True
                 log.exception("%s: job %r failed", self.name, key)
@@ -128,6 +150,25 @@ class Loop:
                     self._current = None
                     self._cond.notify_all()
         return busy
+
+    def _due(self, key: Hashable) -> bool:
+        """(Lock held.) Whether job `key` runs this tick; a periodic one's next time then."""
+        timer = self._every.get(key)
+        if timer is None:
+            return True
+        now = self._clock()
+        if now < timer[1] - SLACK * self.period:
+            return False
+        nxt = timer[1] + timer[0]
+        timer[1] = nxt if nxt > now else now + timer[0]  # late by a period: none made up
+        return True
+
+    def _idle_wait(self) -> float:
+        """(Lock held.) How long the thread may sleep for want of work, s."""
+        if not self._every:
+            return IDLE_WAIT
+        soonest = min(t[1] for t in self._every.values())
+        return min(IDLE_WAIT, max(0.0, soonest - self._clock()))
 
     def _wait(self, dt: float) -> None:
         if self._sleep is not None:
@@ -145,7 +186,7 @@ class Loop:
             if not self.run_once():  # nothing to do: sleep until input (or a while)
                 with self._cond:
                     if not self._woken:
-                        self._cond.wait(IDLE_WAIT)
+                        self._cond.wait(self._idle_wait())
                     self._woken = False
                 next_t = self._clock()
                 continue

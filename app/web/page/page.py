@@ -6,7 +6,7 @@ tab's `Session` (set the hand target, change a setting, start a trial) and posts
 what it shows to the tab's inbox (app/web/page/inbox.py); it writes no widget itself.
 Nothing here steps the world or touches its pymunk space.
 
-The page has one writer, `Page.refresh(snapshot, wall)`, on the refresh loop's
+The page has one writer, `Page.refresh(snapshot, wall)`, on the physics loop's
 thread: it first empties the inbox (what viser's callback threads, the physics
 loop, the recorder, the class folder's writer, the idle check and the rerun
 link's waiter posted), then redraws from the latest session snapshot, inside

@@ -3,18 +3,20 @@
 `TabApp` builds the tab's world and `Session` (app/realtime/session.py: it
 steps on the process's one physics loop), its `Page` (app/web/page/page.py)
 and, with a recordings folder, its Record toggle's `TabRecorder`. The pages
-of all tabs are redrawn from their sessions' snapshots by one shared loop at
-`REFRESH_HZ` (app/realtime/loop.py). An error in the page is logged and
-counted, never fatal. `idle_check` pauses the session after the server's idle
-limit.
+of all tabs are redrawn from their sessions' snapshots at `REFRESH_HZ` by the
+same loop, on the same thread, between the sessions' batches (a periodic job
+of app/realtime/loop.py): the stepping and the drawing never wait for each
+other's lock or GIL, and a redraw is at most one batch late. An error in the
+page is logged and counted, never fatal. `idle_check` pauses the session after
+the server's idle limit.
 
 Who owns what of a tab, by thread:
 
-    the refresh loop (one per process)  the page: every widget, its echo guard,
-        its results table, `idle_paused`; it empties the page's inbox first, then
-        steps a quiet session (`Session.catch_up`) and redraws
     the physics loop (one per process)  the world (only through the session's
-        commands and batches); a command's result posts to the inbox
+        commands and batches; a command's result posts to the inbox), and, in
+        its refresh job, the page: every widget, its echo guard, its results
+        table, `idle_paused`; the refresh empties the page's inbox first, then
+        steps a quiet session (`Session.catch_up`) and redraws
     viser's threads (callbacks, drags)  nothing of the page: they submit commands
         to the session and post to the inbox; `Page.last_input` is theirs
     the housekeeping loop               the idle checks: they read `last_input`
@@ -53,7 +55,7 @@ DEFAULT_RECORDINGS = "recordings"  # the Record toggle's folder, under the curre
 
 
 class TabApp:
-    """One browser tab: session + page + its job on the shared refresh loop."""
+    """One browser tab: session + page + its refresh on the shared physics loop."""
 
     def __init__(
         self,
@@ -69,8 +71,8 @@ class TabApp:
         recordings_budget_bytes: int = DEFAULT_BUDGET_BYTES,
         class_dir: ClassDir | None = None,
     ) -> None:
-        from app.realtime.loop import REFRESH, shared
-        from app.realtime.session import Session
+        from app.realtime.loop import PHYSICS, shared
+        from app.realtime.session import BATCH_PERIOD, Session
         from app.realtime.world_view import build_world, view_of
         from app.web.page.page import Page
         from app.web.server.tab_record import TabRecorder
@@ -99,7 +101,7 @@ class TabApp:
                 budget_bytes=recordings_budget_bytes,
             )
             self.page.trial.on_record = self.recorder.want
-        self._refresher = shared(REFRESH, 1.0 / REFRESH_HZ)
+        self._refresher = shared(PHYSICS, BATCH_PERIOD)  # the sessions' loop: one thread
         self.refresh_errors = 0  # written by the refresh only, like the page
         self.refresh_races = 0  # refreshes cut short by viser's wake-up race (viser_wakeup_race)
         self.on_error: Callable[[str], None] | None = None  # called with each traceback
@@ -121,7 +123,7 @@ class TabApp:
         elif note:
             self.page.show_note(note)
         self.session.start()
-        self._refresher.add(("refresh", id(self)), self._refresh)
+        self._refresher.add(("refresh", id(self)), self._refresh, every=1.0 / REFRESH_HZ)
         return self
 
     def _link_when_ready(self, url: str, ready: Callable[[], str | None]) -> None:
@@ -202,7 +204,7 @@ class TabApp:
         self.session.stop()
 
     def _refresh(self) -> None:
-        """One redraw of the page (a job of the shared refresh loop: the page's one
+        """One redraw of the page (a periodic job of the physics loop: the page's one
         writer)."""
         try:
             self.session.catch_up()  # a quiet session is stepped here, not by the loop

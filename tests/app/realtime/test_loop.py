@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from app.realtime.loop import PHYSICS, REFRESH, Loop, shared
+from app.realtime.loop import HOUSEKEEPING, PHYSICS, Loop, shared
 from app.realtime.session import BATCH_PERIOD, Session
 from scenes.world import make_world
 
@@ -187,13 +187,51 @@ def test_shared_loops_are_per_job_not_per_period_and_bad_periods_are_refused():
 
     physics = shared(PHYSICS, BATCH_PERIOD, clock)
     assert shared(PHYSICS, BATCH_PERIOD, clock) is physics and physics.name == PHYSICS
-    refresh = shared(REFRESH, BATCH_PERIOD, clock)  # the physics' period: a loop of its own
-    assert refresh is not physics and refresh.name == REFRESH
+    other = shared(HOUSEKEEPING, BATCH_PERIOD, clock)  # the physics' period: a loop of its own
+    assert other is not physics and other.name == HOUSEKEEPING
     assert shared(PHYSICS, BATCH_PERIOD) is not physics  # another clock, another loop
     with pytest.raises(ValueError, match=r"the physics loop runs every 0\.005 s, not 0\.01"):
         shared(PHYSICS, 0.01, clock)
     with pytest.raises(ValueError, match="period"):
         Loop(0.0)
+
+
+def test_a_periodic_job_runs_at_its_own_rate_between_the_ticks_and_paces_nothing():
+    clock = FakeClock()
+    loop = Loop(0.005, clock=clock, run=False)
+    calls = {"batch": [], "a": [], "b": []}
+    loop.add("batch", lambda: calls["batch"].append(clock.now))
+    loop.add("a", lambda: calls["a"].append(clock.now), every=1 / 30)
+    busy = []
+    for k in range(600):  # 3 s of 5 ms ticks
+        clock.now += 0.005
+        if k == 3:  # a page opened later: its own phase
+            loop.add("b", lambda: calls["b"].append(clock.now), every=1 / 30)
+        busy.append(loop.run_once())
+    assert len(calls["batch"]) == 600 and all(busy)
+    assert 89 <= len(calls["a"]) <= 91 and 88 <= len(calls["b"]) <= 90  # 30 a second
+    gaps = np.diff(calls["a"])
+    assert gaps.min() >= 0.03 - 1e-9 and gaps.max() <= 0.035 + 1e-9  # never bunched up
+    assert set(calls["a"]) != set(calls["b"])  # spread over the ticks
+    loop.remove("batch")
+    assert not any(loop.run_once() for _ in range(20))  # the periodic jobs alone: not busy
+    loop.remove("a")
+    with pytest.raises(ValueError, match="every must be >= the period"):
+        loop.add("c", lambda: None, every=0.001)
+    assert "c" not in loop
+
+
+def test_a_periodic_job_late_by_more_than_its_period_is_not_made_up():
+    clock = FakeClock()
+    loop = Loop(0.005, clock=clock, run=False)
+    calls = []
+    loop.add("p", lambda: calls.append(clock.now), every=0.05)
+    loop.run_once()
+    clock.now += 0.5  # a stall of ten periods
+    for _ in range(4):
+        loop.run_once()
+        clock.now += 0.005
+    assert len(calls) == 2  # once at the start, once after the stall: no burst
 
 
 def test_a_quiet_session_is_stepped_by_catch_up_and_gives_the_same_samples():
