@@ -13,7 +13,7 @@ TOP_KEYS = {"time", "last_s", "max_sessions", "n_sessions", "workers"}
 WORKER_KEYS = {"worker", "state", "pid", "port", "generation", "restarts", "last_exit", "fresh",
                "report_age_s", "share", "pending", "n_sessions", "sessions"}  # fmt: skip
 SESSION_KEYS = {"tab", "sim_time", "lag", "lag_max", "lag_p99", "rtf", "stalls", "steps",
-                "batches", "paused", "error"}  # fmt: skip
+                "batches", "paused", "error", "fps"}  # fmt: skip
 
 
 def front_port(line: str) -> int:

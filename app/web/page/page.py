@@ -80,7 +80,7 @@ from app.web.page.panels.view import ViewPanel
 from app.web.page.plots import LivePlots
 from app.web.page.results import ResultsTable
 from app.web.page.sound import Sounds
-from app.web.page.status_line import StatusLine
+from app.web.page.status_line import FrameRate, StatusLine
 
 WORKSPACE_PERIOD = 1 / 30  # wall time between workspace draws, s (what the eye follows)
 PLOT_PERIOD = 0.1  # wall time between plot updates, s
@@ -104,6 +104,7 @@ class Page:
         self.echo = EchoGuard()  # what of the session the widgets show (the refresh's own)
         self.inbox = Inbox()  # what other threads want shown: the refresh shows it
         self._draw_due, self._plot_due = Every(WORKSPACE_PERIOD), Every(PLOT_PERIOD)
+        self.frame_rate = FrameRate()  # the workspace's frames a second (status, /stats.json)
         self._closed = False
         self.on_input: Callable[[], None] | None = None  # called on any input (set by TabApp)
         self.last_input = time.monotonic()  # wall time of the last input (set by callbacks)
@@ -215,13 +216,14 @@ class Page:
         self.results_panel.collect(v)
         full = not v.hidden  # a protocol shows only the paper's screen
         if self._draw_due.due(wall):
+            self.frame_rate.frame(wall)
             view = self.view
             ws.draw_state(snap, v, forces=full and view.gui_forces.value,
                           trail=full and view.gui_trail.value, e_gain=view.e_gain(v),
                           wall=wall)  # fmt: skip
         if ws.draw_compare(v.compare, wall) and v.compare is not None:
             self.compare_panel.plot.draw(v.compare, v.compare.rate)
-        self.status.draw(snap, v, wall)
+        self.status.draw(snap, v, wall, self.frame_rate.fps)
         if full:  # the arm's effort and stiffness imply the guidance felt
             self.arm_panel.draw_now(v, wall)
         ws.show_countdown(self.sounds.countdown(v.phase, v.trial_time, wall))

@@ -1,4 +1,10 @@
-"""The page's status line: task, phase, sim time, lag, RTF, stalls, errors."""
+"""The page's status line: task, phase, sim time, lag, RTF, stalls, frames per second,
+errors.
+
+`FrameRate` counts the workspace's frames (the page's redraws at up to 30 a second,
+whether or not anything moved): what a student sees of the server's pace. The
+status line and `/stats.json` (`fps`) show it.
+"""
 
 from __future__ import annotations
 
@@ -9,10 +15,34 @@ from app.realtime.world_view import WorldView
 from app.web.draw.sending import Every
 
 STATUS_PERIOD = 0.25  # wall time between status-line updates, s
+FPS_WINDOW = 1.0  # wall time over which the frames are counted, s
 
 
-def status_text(snap: Snapshot, v: WorldView) -> str:
-    """The status line's markdown for one snapshot."""
+class FrameRate:
+    """Frames a second over the last window of at least `window` s of wall time
+    (`fps`: 0 until the first window has passed). One writer (the page's refresh);
+    any thread may read `fps`."""
+
+    def __init__(self, window: float = FPS_WINDOW) -> None:
+        self.window = window
+        self.fps = 0.0
+        self._start: float | None = None  # wall time the window began, s
+        self._frames = 0
+
+    def frame(self, wall: float) -> None:
+        """One frame drawn at `wall` (s)."""
+        if self._start is None:
+            self._start = wall
+            return
+        self._frames += 1
+        if wall - self._start >= self.window:
+            self.fps = self._frames / (wall - self._start)
+            self._start, self._frames = wall, 0
+
+
+def status_text(snap: Snapshot, v: WorldView, fps: float | None = None) -> str:
+    """The status line's markdown for one snapshot; `fps`: the page's frames a second
+    (None: not shown)."""
     st = snap.stats
     phase = v.phase
     if phase == "countdown":
@@ -23,7 +53,8 @@ def status_text(snap: Snapshot, v: WorldView) -> str:
     return (
         f"**{v.task}** (Exp. {v.experiment}, device {v.device}) · phase **{phase}**  \n"
         f"sim t {st.sim_time:.2f} s · lag {st.lag * 1e3:.1f} ms · RTF {st.rtf:.2f} · "
-        f"stalls {st.stalls}{' · **paused**' if st.paused else ''}"
+        f"stalls {st.stalls}{f' · {fps:.0f} fps' if fps is not None else ''}"
+        f"{' · **paused**' if st.paused else ''}"
         f"{' · **autopilot**' if v.autopilot else ''}{err}"
     )
 
@@ -35,8 +66,8 @@ class StatusLine:
         self.gui_status = gui.add_markdown("starting...")
         self._due = Every(STATUS_PERIOD)
 
-    def draw(self, snap: Snapshot, v: WorldView, wall: float) -> None:
+    def draw(self, snap: Snapshot, v: WorldView, wall: float, fps: float | None = None) -> None:
         """The line for this snapshot, if STATUS_PERIOD of `wall` time (s) has passed
         (viser sends it only if the text changed)."""
         if self._due.due(wall):
-            self.gui_status.content = status_text(snap, v)
+            self.gui_status.content = status_text(snap, v, fps)

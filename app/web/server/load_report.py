@@ -1,7 +1,8 @@
 """What one `DemoServer` reports about its load: its sessions and their timing.
 
 `load_report(server, last)` is what `/stats.json` shows of this server: the port, pid,
-session count and, per session, its `SessionStats` fields plus `lag_p99`
+session count and, per session, its `SessionStats` fields plus `fps` (its page's
+frames a second, app/web/page/status_line.py `FrameRate`) and `lag_p99`
 (`Session.lag_percentile(99, last)`: over the batches of the last `last` s
 of wall time when given, else over the session's last 12000 batches, 60 s
 at 200 Hz).
@@ -24,10 +25,12 @@ def _finite(x: object) -> object:
     return None if isinstance(x, float) and not math.isfinite(x) else x
 
 
-def session_stats(tab_id: int, session: object, last: float | None) -> dict:
-    """One session's line of /stats.json."""
+def session_stats(tab_id: int, session: object, last: float | None,
+                  fps: float | None = None) -> dict:  # fmt: skip
+    """One session's line of /stats.json; `fps`: its page's frames a second."""
     st = dataclasses.asdict(session.stats)
     st["lag_p99"] = float(session.lag_percentile(99, last)) if st["batches"] else None
+    st["fps"] = fps
     return {"tab": tab_id, **{k: _finite(v) for k, v in st.items()}}
 
 
@@ -38,7 +41,7 @@ def load_report(server, last: float | None = None) -> dict[str, object]:
     sessions = []
     for cid, tab in list(server.tabs.items()):
         try:
-            sessions.append(session_stats(cid, tab.session, last))
+            sessions.append(session_stats(cid, tab.session, last, tab.page.frame_rate.fps))
         except Exception:  # a tab closing meanwhile
             continue
     return {

@@ -243,6 +243,34 @@ def test_the_page_redraws_each_part_at_its_own_rate_of_the_wall_time(client, mon
     assert np.all(gaps >= 0.9 / 30)
 
 
+def test_the_frame_rate_counts_frames_over_a_window_of_wall_time():
+    from app.web.page.status_line import FrameRate
+
+    rate = FrameRate(window=1.0)
+    for i in range(31):  # a second at 30 frames a second
+        rate.frame(i / 30)
+    assert rate.fps == pytest.approx(30.0)
+    for i in range(1, 16):  # the next second at 15
+        rate.frame(1.0 + i / 15)
+    assert rate.fps == pytest.approx(15.0)
+    assert FrameRate().fps == 0.0  # nothing counted yet
+
+
+def test_the_status_line_shows_the_pages_frames_a_second(client):
+    from app.web.page.page import Page
+
+    session = _session()
+    page = Page(client, session)
+    session.submit(lambda w: w.hand.grab((0.0, 0.0)))
+    for i in range(121):  # two seconds refreshed at 60 Hz: the workspace at 30
+        wall = i / 60
+        session.submit(lambda w, i=i: w.hand.set_target(0.0003 * i, 0.0))
+        session.advance(0.05 + wall)
+        page.refresh(session.snapshot(), wall)
+    assert page.frame_rate.fps == pytest.approx(30.0, abs=1.0)
+    assert "· 30 fps" in page.status.gui_status.content
+
+
 def test_the_panel_shows_the_sessions_setting_once_per_change(client, monkeypatch):
     from app.web.page.page import Page
     from scenes.presets import get_setting

@@ -274,6 +274,15 @@ def test_tabs_land_on_different_workers_and_a_killed_worker_is_reported_and_rest
                 assert set(w) == WORKER_KEYS and w["fresh"] and w["n_sessions"] == 1
                 (s,) = w["sessions"]
                 assert set(s) == SESSION_KEYS and s["lag_p99"] is not None and s["error"] is None
+            until(
+                lambda: (
+                    all(s["fps"] for w in stats(port)["workers"] for s in w["sessions"])
+                    or drain(ws1, 0.05)
+                    or drain(ws2, 0.05)
+                ),
+                30,
+                "each page's frames counted",
+            )
             a = worker(port, on_port=p1)["sessions"][0]["sim_time"]
             drain(ws1, 0.3)
             b = worker(port, on_port=p1)["sessions"][0]["sim_time"]
@@ -364,4 +373,5 @@ def test_stats_line_has_the_lag_p99_of_the_last_seconds():
     )  # the first sets the origin
     assert line["lag_p99"] == pytest.approx(0.005, abs=0.001)
     assert session_stats(7, s, None)["lag_p99"] == pytest.approx(0.05, abs=0.001)
-    assert set(line) >= {"sim_time", "lag", "lag_max", "rtf", "paused", "error"}
+    assert set(line) >= {"sim_time", "lag", "lag_max", "rtf", "paused", "error", "fps"}
+    assert line["fps"] is None and session_stats(7, s, 0.5, 29.5)["fps"] == 29.5
