@@ -128,6 +128,7 @@ def run(workers: int, n: int, seconds: float, repo: str = ROOT, drag: bool = Tru
     rtf = [(b[k]["sim_time"] - a[k]["sim_time"]) / wall for k in common]
     stalls = sum(b[k]["stalls"] - a[k]["stalls"] for k in common)
     p99 = [b[k]["lag_p99"] for k in common]
+    fps = [b[k]["fps"] for k in common if b[k].get("fps") is not None]  # the pages' own count
     errors = [t.error for t in tabs if t.error]
     seen = refreshes(tabs, marks["mono_a"], marks["mono_b"])  # per tab, a second
     real_time = len(common) == n and not errors and min(rtf) >= 0.99 and stalls == 0
@@ -145,6 +146,7 @@ def run(workers: int, n: int, seconds: float, repo: str = ROOT, drag: bool = Tru
         "cpu": cpu,
         "refresh_min": min(seen) if seen else float("nan"),
         "refresh_mean": sum(seen) / len(seen) if seen else float("nan"),
+        "fps_min": min(fps) if fps else float("nan"),  # /stats.json (older checkouts: nan)
         "real_time": real_time,
         "tabs_held": held,  # dragging tabs in real time at >= HELD_REFRESHES refreshes/s
         # server CPU per refresh delivered to a tab, s (all tabs' refreshes)
@@ -166,6 +168,7 @@ def line(r: dict) -> str:
         f"min RTF {r['rtf_min']:.4f}, stalls {r['stalls']}, max lag p99 "
         f"{r['lag_p99_max_ms']:.1f} ms, server CPU {100 * r['cpu']:.0f} % of a core; "
         f"refreshes/s per tab {r['refresh_min']:.1f} (slowest), {r['refresh_mean']:.1f} (mean), "
+        f"page fps {r['fps_min']:.0f} (slowest), "
         f"{1e3 * r['cpu_per_refresh']:.2f} ms server CPU per refresh; "
         f"{r['msgs_per_frame']:.1f} messages/frame, {r['kb_s']:.0f} kB/s"
         f"{'; tab errors: ' + '; '.join(r['errors']) if r['errors'] else ''}"
