@@ -6,7 +6,9 @@ value last sent to each node's attribute and skips a set that is within
 still moves by micrometres). `Every` lets something through at most once
 per period of the wall time the caller passes in (the page's `refresh(...,
 wall)`), so the rates hold whatever the caller's own rate; a tenth of the
-period is slack for a caller's jitter.
+period is slack for a caller's jitter (more for a part drawn at the caller's own
+rate, or every n-th call of it, whose calls come a batch early or late:
+`FRAME_SLACK`).
 """
 
 from __future__ import annotations
@@ -17,6 +19,9 @@ import numpy as np
 
 SEND_TOL = 1e-5  # a change smaller than this is not sent, m (~1/30 px at the default zoom)
 SLACK = 0.1  # `Every` lets a call this fraction of a period early through
+# The same for a part drawn on every (or every n-th) page refresh: the refreshes come
+# every 1/30 s give or take a 5 ms batch, so a tenth would drop a frame now and then.
+FRAME_SLACK = 0.4
 
 
 class Sent:
@@ -80,8 +85,9 @@ class Sent:
 class Every:
     """`due(wall)` is True at most once every `period` s of wall time."""
 
-    def __init__(self, period: float) -> None:
+    def __init__(self, period: float, slack: float = SLACK) -> None:
         self.period = period
+        self.slack = slack  # the fraction of a period a call may come early
         self.last = -math.inf  # wall time it was last due, s
 
     def due(self, wall: float, period: float | None = None) -> bool:
@@ -94,7 +100,7 @@ class Every:
     def ready(self, wall: float, period: float | None = None) -> bool:
         """Whether `due(wall, period)` would be True (nothing restarts)."""
         p = self.period if period is None else period
-        return wall - self.last >= p * (1.0 - SLACK)
+        return wall - self.last >= p * (1.0 - self.slack)
 
     def reset(self) -> None:
         """Due at the next call."""

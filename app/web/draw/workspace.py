@@ -39,7 +39,7 @@ import viser
 from app.realtime.snapshot import Snapshot
 from app.realtime.world_view import WorldView
 from app.web.draw.compare_overlay import COMPARE_COLORS, CompareOverlay
-from app.web.draw.sending import Every, Sent
+from app.web.draw.sending import FRAME_SLACK, Every, Sent
 from app.web.draw.shapes import (
     ARROW_MAX,
     CAMERA_FOV,
@@ -93,7 +93,7 @@ class Workspace:
         self.still = False  # nothing moved at the last draw_state
         self.sent = Sent()  # what the moving parts were last sent
         self._last_drawn: tuple | None = None
-        self._trail_due = Every(TRAIL_PERIOD)
+        self._trail_due = Every(TRAIL_PERIOD, FRAME_SLACK)  # every other refresh
         self.trail = FadingTrail(TRAIL_SECONDS, TRAIL_STILL, BLUE, TRAIL_OLD, 0.0008)
         self._framed: WorldView | None = None  # the world the camera frames
         self._shown_extent: float | None = None  # its vertical half-size shown, m (None: none)

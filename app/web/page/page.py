@@ -63,7 +63,7 @@ import viser
 from app.realtime.session import Session
 from app.realtime.snapshot import Snapshot
 from app.realtime.world_view import WorldView
-from app.web.draw.sending import Every
+from app.web.draw.sending import FRAME_SLACK, Every
 from app.web.draw.workspace import Workspace, canvas_aspect
 from app.web.page.context import PageContext
 from app.web.page.drags import Drags
@@ -103,7 +103,8 @@ class Page:
         self.results = ResultsTable()
         self.echo = EchoGuard()  # what of the session the widgets show (the refresh's own)
         self.inbox = Inbox()  # what other threads want shown: the refresh shows it
-        self._draw_due, self._plot_due = Every(WORKSPACE_PERIOD), Every(PLOT_PERIOD)
+        self._draw_due = Every(WORKSPACE_PERIOD, FRAME_SLACK)  # each refresh of the loop's
+        self._plot_due = Every(PLOT_PERIOD)
         self.frame_rate = FrameRate()  # the workspace's frames a second (status, /stats.json)
         self._closed = False
         self.on_input: Callable[[], None] | None = None  # called on any input (set by TabApp)
