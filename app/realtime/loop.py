@@ -21,7 +21,8 @@ whose other jobs have nothing to do sleeps until the next is due. While the loop
 runs late (the last tick ended more than a period behind its time: the machine
 is overloaded), the periodic jobs wait, up to `MAX_DEFER` of their periods: the
 sessions stay in real time and the pages' frames thin out, instead of the
-other way round (stalls).
+other way round (stalls). A tick runs at most its share of the periodic jobs (their
+calls a tick, rounded up, and one more); the rest run on the next.
 The pages' redraws (30 Hz) run this way on the sessions' loop (5 ms): one
 thread steps the worlds and draws the pages in turn, so neither waits for the
 other's lock or the GIL the other holds, and a refresh is never more than a
@@ -78,7 +79,8 @@ class Loop:
         self._thread: threading.Thread | None = None
         self._run_thread = run
         self._woken = False
-        self._late = 0.0  # how late this tick started, s
+        self._late = 0.0  # how late the tick before this one ended, s
+        self._ran = 0  # periodic jobs run this tick
 
     def add(self, key: Hashable, job: Job, on_error: Callable[[BaseException], None] | None = None,
             every: float | None = None) -> None:  # fmt: skip
@@ -134,7 +136,7 @@ class Loop:
         job's return does not count: its own time paces it). `late`: how late the tick
         is, s (more than a period: the periodic jobs wait, up to MAX_DEFER periods)."""
         with self._cond:
-            self._late = late
+            self._late, self._ran = late, 0
             jobs = list(self._jobs.items())
         busy = False
         for key, (job, on_error) in jobs:
@@ -171,9 +173,17 @@ class Loop:
             return False
         if self._late > self.period and now < timer[1] + MAX_DEFER * timer[0]:
             return False
+        if self._ran >= self._per_tick():  # this tick's share done: the rest on the next
+            return False
+        self._ran += 1
         nxt = timer[1] + timer[0]
         timer[1] = nxt if nxt > now else now + timer[0]  # late by a period: none made up
         return True
+
+    def _per_tick(self) -> int:
+        """(Lock held.) The most periodic jobs one tick runs: their calls a tick, rounded
+        up, and one more (a tick stays short: the other jobs are not kept waiting)."""
+        return 1 + math.ceil(sum(self.period / t[0] for t in self._every.values()) - 1e-9)
 
     def _idle_wait(self) -> float:
         """(Lock held.) How long the thread may sleep for want of work, s."""

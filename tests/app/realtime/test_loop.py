@@ -254,6 +254,22 @@ def test_a_late_loop_runs_its_other_jobs_first_and_defers_a_periodic_one_a_while
     assert calls["page"][-1] == 0.26 and calls["batch"] == 42
 
 
+def test_periodic_jobs_due_together_are_spread_over_the_ticks():
+    clock = FakeClock()
+    loop = Loop(0.005, clock=clock, run=False)
+    ran: list[list[str]] = []
+    for i in range(8):  # eight pages at 30 Hz: 1.2 calls a tick, so at most 3 in one
+        loop.add(f"p{i}", lambda i=i: ran[-1].append(f"p{i}"), every=1 / 30)
+    for _ in range(60):
+        ran.append([])
+        loop.run_once()
+        clock.now += 0.005
+    assert max(len(tick) for tick in ran) == 3
+    assert ran[0] == ["p0", "p1", "p2"] and ran[1] == ["p3", "p4", "p5"]  # the rest next
+    counts = {f"p{i}": sum(t.count(f"p{i}") for t in ran) for i in range(8)}
+    assert set(counts.values()) <= {9, 10}  # every page at its 30 Hz over 0.3 s
+
+
 def test_a_quiet_session_is_stepped_by_catch_up_and_gives_the_same_samples():
     clock = FakeClock()
     loop_a, loop_b = Loop(0.005, clock=clock, run=False), Loop(0.005, clock=clock, run=False)
