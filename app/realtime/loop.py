@@ -131,13 +131,14 @@ class Loop:
         return not self._run_thread or (self._thread is not None and self._thread.is_alive())
 
     def run_once(self, late: float = 0.0) -> bool:
-        """One tick: call every job once, in order (a periodic one if it is due). True if
+        """One tick: call every job once, in order, the periodic ones (if due) after the
+        others (a batch never waits behind a page of the same tick). True if
         any had something to do (returned anything but False, or raised; a periodic
         job's return does not count: its own time paces it). `late`: how late the tick
         is, s (more than a period: the periodic jobs wait, up to MAX_DEFER periods)."""
         with self._cond:
             self._late, self._ran = late, 0
-            jobs = list(self._jobs.items())
+            jobs = sorted(self._jobs.items(), key=lambda kv: kv[0] in self._every)  # batches first
         busy = False
         for key, (job, on_error) in jobs:
             with self._cond:

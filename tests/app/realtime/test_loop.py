@@ -200,8 +200,9 @@ def test_a_periodic_job_runs_at_its_own_rate_between_the_ticks_and_paces_nothing
     clock = FakeClock()
     loop = Loop(0.005, clock=clock, run=False)
     calls = {"batch": [], "a": [], "b": []}
-    loop.add("batch", lambda: calls["batch"].append(clock.now))
-    loop.add("a", lambda: calls["a"].append(clock.now), every=1 / 30)
+    order = []
+    loop.add("a", lambda: (calls["a"].append(clock.now), order.append("a")), every=1 / 30)
+    loop.add("batch", lambda: (calls["batch"].append(clock.now), order.append("batch")))
     busy = []
     for k in range(600):  # 3 s of 5 ms ticks
         clock.now += 0.005
@@ -209,6 +210,7 @@ def test_a_periodic_job_runs_at_its_own_rate_between_the_ticks_and_paces_nothing
             loop.add("b", lambda: calls["b"].append(clock.now), every=1 / 30)
         busy.append(loop.run_once())
     assert len(calls["batch"]) == 600 and all(busy)
+    assert order[:2] == ["batch", "a"]  # the batches of a tick first, then the pages
     assert 89 <= len(calls["a"]) <= 91 and 88 <= len(calls["b"]) <= 90  # 30 a second
     gaps = np.diff(calls["a"])
     assert gaps.min() >= 0.03 - 1e-9 and gaps.max() <= 0.035 + 1e-9  # never bunched up
