@@ -17,12 +17,11 @@ A job added with `every=` (longer than the loop's period) is called at most once
 per `every` s, on the first tick at or after its time (its phase starts when it
 is added, so jobs added at different times spread over the ticks); it is
 not due otherwise; what it returns does not count (its time paces it), and a loop
-whose other jobs have nothing to do sleeps until the next is due. While the loop
-runs late (the last tick ended more than a period behind its time: the machine
-is overloaded), the periodic jobs wait, up to `MAX_DEFER` of their periods: the
-sessions stay in real time and the pages' frames thin out, instead of the
-other way round (stalls). A tick runs at most its share of the periodic jobs (their
-calls a tick, rounded up, and one more); the rest run on the next.
+whose other jobs have nothing to do sleeps until the next is due. A tick runs its
+other jobs first, then at most its share of the periodic ones (their calls a tick,
+rounded up, and one more; the rest run on the next): on an overloaded machine the
+sessions' batches all run and the pages' frames thin out, instead of the other way
+round (stalls).
 The pages' redraws (30 Hz) run this way on the sessions' loop (5 ms): one
 thread steps the worlds and draws the pages in turn, so neither waits for the
 other's lock or the GIL the other holds, and a refresh is never more than a
@@ -47,7 +46,6 @@ log = logging.getLogger(__name__)
 Job = Callable[[], object]  # returns False when it had nothing to do
 IDLE_WAIT = 0.25  # longest sleep when no job had anything to do, s
 SLACK = 0.5  # a periodic job runs on a tick up to this fraction of the period early
-MAX_DEFER = 2.0  # a late loop defers a periodic job by at most this many of its periods
 PHYSICS, HOUSEKEEPING = "physics", "housekeeping"  # the shared loops' jobs
 
 
@@ -79,7 +77,6 @@ class Loop:
         self._thread: threading.Thread | None = None
         self._run_thread = run
         self._woken = False
-        self._late = 0.0  # how late the tick before this one ended, s
         self._ran = 0  # periodic jobs run this tick
 
     def add(self, key: Hashable, job: Job, on_error: Callable[[BaseException], None] | None = None,
@@ -130,14 +127,13 @@ class Loop:
         """Jobs are being run: by the thread, or by the caller (run=False)."""
         return not self._run_thread or (self._thread is not None and self._thread.is_alive())
 
-    def run_once(self, late: float = 0.0) -> bool:
+    def run_once(self) -> bool:
         """One tick: call every job once, in order, the periodic ones (if due) after the
         others (a batch never waits behind a page of the same tick). True if
         any had something to do (returned anything but False, or raised; a periodic
-        job's return does not count: its own time paces it). `late`: how late the tick
-        is, s (more than a period: the periodic jobs wait, up to MAX_DEFER periods)."""
+        job's return does not count: its own time paces it)."""
         with self._cond:
-            self._late, self._ran = late, 0
+            self._ran = 0
             jobs = sorted(self._jobs.items(), key=lambda kv: kv[0] in self._every)  # batches first
         busy = False
         for key, (job, on_error) in jobs:
@@ -163,16 +159,12 @@ class Loop:
         return busy
 
     def _due(self, key: Hashable) -> bool:
-        """(Lock held.) Whether job `key` runs this tick; a periodic one's next time then.
-        A periodic job waits while the tick is late (the other jobs first), up to
-        `MAX_DEFER` of its periods."""
+        """(Lock held.) Whether job `key` runs this tick; a periodic one's next time then."""
         timer = self._every.get(key)
         if timer is None:
             return True
         now = self._clock()
         if now < timer[1] - SLACK * self.period:
-            return False
-        if self._late > self.period and now < timer[1] + MAX_DEFER * timer[0]:
             return False
         if self._ran >= self._per_tick():  # this tick's share done: the rest on the next
             return False
@@ -201,23 +193,21 @@ class Loop:
 
     def _run(self) -> None:
         next_t = self._clock()
-        late = 0.0  # how far behind schedule the last tick ended, s
         while True:
             with self._cond:
                 while not self._jobs:  # nothing to do: sleep until a job comes
                     self._cond.wait()
                     next_t = self._clock()
-            if not self.run_once(late):  # nothing to do: sleep until input (or a while)
+            if not self.run_once():  # nothing to do: sleep until input (or a while)
                 with self._cond:
                     if not self._woken:
                         self._cond.wait(self._idle_wait())
                     self._woken = False
-                next_t, late = self._clock(), 0.0
+                next_t = self._clock()
                 continue
             next_t += self.period
             now = self._clock()
-            late = max(0.0, now - next_t)
-            if late > 0.0:  # behind schedule: do not try to make up ticks
+            if next_t < now:  # behind schedule: do not try to make up ticks
                 next_t = now
             else:
                 self._wait(next_t - now)

@@ -236,26 +236,6 @@ def test_a_periodic_job_late_by_more_than_its_period_is_not_made_up():
     assert len(calls) == 2  # once at the start, once after the stall: no burst
 
 
-def test_a_late_loop_runs_its_other_jobs_first_and_defers_a_periodic_one_a_while():
-    clock = FakeClock()
-    loop = Loop(0.005, clock=clock, run=False)
-    calls = {"batch": 0, "page": []}
-    loop.add("batch", lambda: calls.__setitem__("batch", calls["batch"] + 1))
-    loop.add("page", lambda: calls["page"].append(clock.now), every=0.05)
-    loop.run_once()  # on time: both
-    clock.now = 0.05
-    loop.run_once(late=0.004)  # less than a period late: the page too
-    assert calls["page"] == [0.0, 0.05]
-    for k in range(1, 40):  # every tick a period and more late
-        clock.now = 0.05 + 0.005 * k
-        loop.run_once(late=0.006)
-    assert calls["batch"] == 41  # the batches never wait
-    assert calls["page"] == [0.0, 0.05, pytest.approx(0.1 + 2 * 0.05)]  # deferred 2 periods
-    clock.now = 0.26  # (the page was due at 0.25)
-    loop.run_once()  # on time again: the page runs at once
-    assert calls["page"][-1] == 0.26 and calls["batch"] == 42
-
-
 def test_periodic_jobs_due_together_are_spread_over_the_ticks():
     clock = FakeClock()
     loop = Loop(0.005, clock=clock, run=False)
