@@ -1,11 +1,11 @@
 """One thread for many jobs: the shared real-time loop of a process.
 
 Every `period` seconds the loop's thread calls each of its jobs in turn (in
-the order they were added). The sessions of a process share one loop: each
+the order they were added, the periodic ones last). The sessions of a process share one loop: each
 batch, every session's job brings its world up to the wall clock
 (`Session.advance`, with its own bounded catch-up and re-sync), so N tabs
 cost one thread waking every 5 ms instead of N threads contending for the
-GIL. The pages share another loop at the refresh rate. A job that raises is
+GIL. A job that raises is
 logged and reported to its `on_error`; the other jobs go on. A behind-
 schedule loop does not make up lost ticks (each job catches up by itself).
 A job returns False when it had nothing to do (a quiet session); when no job
