@@ -140,6 +140,8 @@ def test_a_new_class_is_a_post_of_the_teacher_refused_while_a_run_is_on(front, k
     form = b"confirm=yes"
     kind = {"Content-Type": "application/x-www-form-urlencoded"}
     assert _post(server.port, "/class/new?token=sesame", form, **kind).status == 403
+    other_page = {**kind, "Origin": "http://elsewhere.example"}  # a form on another site
+    assert _post(server.port, "/class/new?token=teach", form, **other_page).status == 403
     ask = get(server.port, "/class/new?token=teach")  # a GET only asks
     assert ask.status == 200 and b'<form class="new" method="post" action="/class/new">' in ask.body
     assert b"The 3 participants who finished" in ask.body and b"Nothing is deleted" in ask.body
