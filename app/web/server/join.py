@@ -23,9 +23,12 @@ _PROBES = (("10.255.255.255", socket.AF_INET), ("192.168.255.255", socket.AF_INE
 QR_BORDER = 4  # modules of white around the code (the standard quiet zone)
 
 
-def outward_address() -> str | None:
-    """This machine's address on its network (not loopback), or None when it has none."""
+def outward_address(families=(socket.AF_INET, socket.AF_INET6)) -> str | None:
+    """This machine's address on its network (not loopback) in one of `families`, or
+    None when it has none."""
     for probe, family in _PROBES:
+        if family not in families:
+            continue
         try:
             with socket.socket(family, socket.SOCK_DGRAM) as s:
                 s.connect((probe, 9))
@@ -38,7 +41,8 @@ def outward_address() -> str | None:
         infos = socket.getaddrinfo(socket.gethostname(), None, type=socket.SOCK_STREAM)
     except OSError:
         return None
-    return next((str(i[4][0]) for i in infos if _reachable(str(i[4][0]))), None)
+    return next((str(i[4][0]) for i in infos
+                 if i[0] in families and _reachable(str(i[4][0]))), None)  # fmt: skip
 
 
 def _reachable(address: str) -> bool:
@@ -53,7 +57,9 @@ def shared_host(bind: str) -> str:
     """The host of the students' URL for a server bound to `bind` (see the module)."""
     if bind not in WILDCARDS:
         return bind
-    return outward_address() or socket.gethostname()
+    # 0.0.0.0 listens on IPv4 only: an IPv6 address would not reach it
+    families = (socket.AF_INET, socket.AF_INET6) if bind == "::" else (socket.AF_INET,)
+    return outward_address(families) or socket.gethostname()
 
 
 def qr_code(url: str):
