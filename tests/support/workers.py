@@ -25,11 +25,21 @@ def get(port: int, target: str, *, source: str | None = None, **headers: str
         ) -> http.client.HTTPResponse:  # fmt: skip
     """One GET to 127.0.0.1:port (redirects not followed), from the loopback address
     `source` if given; the body is in `.body`."""
+    return request(port, "GET", target, source=source, **headers)
+
+
+def post(port: int, target: str, body: bytes = b"", **headers: str) -> http.client.HTTPResponse:
+    """One POST of `body` to 127.0.0.1:port; the answer's body is in `.body`."""
+    return request(port, "POST", target, body, **headers)
+
+
+def request(port: int, method: str, target: str, body: bytes | None = None, *,
+            source: str | None = None, **headers: str) -> http.client.HTTPResponse:  # fmt: skip
     headers.setdefault("Host", f"127.0.0.1:{port}")
     conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10,
                                       source_address=(source, 0) if source else None)  # fmt: skip
     try:
-        conn.request("GET", target, headers=headers)
+        conn.request(method, target, body=body, headers=headers)
         response = conn.getresponse()
         response.body = response.read()
     finally:

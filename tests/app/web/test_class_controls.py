@@ -5,7 +5,6 @@ and a new class (POST: the files into a dated sub-folder, refused while a run is
 
 from __future__ import annotations
 
-import http.client
 import json
 import os
 import re
@@ -21,11 +20,11 @@ from app.lab.stats import stars
 from app.web.server.class_plot import measure_svg
 from app.web.server.class_view import Join, class_html
 from app.web.server.join import qr_code
-from app.web.server.routes import serve_class
 from app.web.workers.front import FrontServer
 from scenes.presets import FIGURE_ORDER
+from tests.support.class_front import IdlePool
 from tests.support.qr import svg_modules
-from tests.support.workers import get
+from tests.support.workers import get, post
 
 
 @pytest.fixture(scope="module")
@@ -91,42 +90,6 @@ def test_the_view_shows_the_runs_trials_and_the_join_link_and_its_qr_code(klass)
     assert "Only this machine can open this link" in page and "Taking part now: 0" in page
 
 
-def _post(port: int, target: str, body: bytes = b"", **headers: str):
-    headers.setdefault("Host", f"127.0.0.1:{port}")
-    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
-    try:
-        conn.request("POST", target, body=body, headers=headers)
-        r = conn.getresponse()
-        r.body = r.read()
-    finally:
-        conn.close()
-    return r
-
-
-class _Pool:
-    def choose(self, address):
-        return (1, 1, 1), None
-
-    def stats(self, last=None):
-        return {}
-
-
-@pytest.fixture
-def front():
-    servers: list[FrontServer] = []
-
-    def start(class_dir, token=None, teacher_token=None):
-        server = FrontServer("127.0.0.1", 0, token, teacher_token=teacher_token)
-        serve_class(server.door, class_dir)
-        server.serve(_Pool())
-        servers.append(server)
-        return server
-
-    yield start
-    for server in servers:
-        server.stop()
-
-
 def test_a_new_class_is_a_post_of_the_teacher_refused_while_a_run_is_on(front, klass, tmp_path):
     folder = tmp_path / "class"
     folder.mkdir()
@@ -139,26 +102,26 @@ def test_a_new_class_is_a_post_of_the_teacher_refused_while_a_run_is_on(front, k
     server = front(cd, token="sesame", teacher_token="teach")
     form = b"confirm=yes"
     kind = {"Content-Type": "application/x-www-form-urlencoded"}
-    assert _post(server.port, "/class/new?token=sesame", form, **kind).status == 403
+    assert post(server.port, "/class/new?token=sesame", form, **kind).status == 403
     other_page = {**kind, "Origin": "http://elsewhere.example"}  # a form on another site
-    assert _post(server.port, "/class/new?token=teach", form, **other_page).status == 403
+    assert post(server.port, "/class/new?token=teach", form, **other_page).status == 403
     ask = get(server.port, "/class/new?token=teach")  # a GET only asks
     assert ask.status == 200 and b'<form class="new" method="post" action="/class/new">' in ask.body
     assert b"The 3 participants who finished" in ask.body and b"Nothing is deleted" in ask.body
     assert get(server.port, "/class/new?token=sesame").status == 403
     assert (folder / "trials.csv").exists()
-    assert _post(server.port, "/?token=teach", form, **kind).status == 400  # only /class/new
-    r = _post(server.port, "/class/new?token=teach", b"x" * 5000, **kind)
+    assert post(server.port, "/?token=teach", form, **kind).status == 400  # only /class/new
+    r = post(server.port, "/class/new?token=teach", b"x" * 5000, **kind)
     assert r.status == 400  # a body past the limit: malformed, nothing moved
     (folder / RUNNING).mkdir(exist_ok=True)
     busy = folder / RUNNING / "abc.json"
     busy.write_text(json.dumps({"pid": os.getpid(), "kind": "human", "trial": 3, "trials": 36,
                                 "block": "practice"}))  # fmt: skip
-    r = _post(server.port, "/class/new?token=teach", form, **kind)
+    r = post(server.port, "/class/new?token=teach", form, **kind)
     assert r.status == 409 and b"1 running the protocol" in r.body
     assert {p.name for p in folder.iterdir() if p.is_file()} >= set(before)
     busy.unlink()
-    r = _post(server.port, "/class/new?token=teach", form, **kind)
+    r = post(server.port, "/class/new?token=teach", form, **kind)
     assert r.status == 303, r.body
     name = re.fullmatch(r"/class\?moved=(class-\d{8}-\d{6})", r.getheader("Location")).group(1)
     moved = folder / name
@@ -171,9 +134,9 @@ def test_a_new_class_is_a_post_of_the_teacher_refused_while_a_run_is_on(front, k
 
 def test_a_post_to_a_server_without_a_class_is_a_405():
     server = FrontServer("127.0.0.1", 0, None)
-    server.serve(_Pool())
+    server.serve(IdlePool())
     try:
-        r = _post(server.port, "/class/new", b"confirm=yes")
+        r = post(server.port, "/class/new", b"confirm=yes")
         assert r.status == 405 and b"takes GET only" in r.body
     finally:
         server.stop()

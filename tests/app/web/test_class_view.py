@@ -15,8 +15,6 @@ from app.lab.experiment import ParticipantJob, run_participant
 from app.lab.paper import PAPER_TESTS, agreement
 from app.lab.stats import stars
 from app.web.server.class_view import MISSING, class_html
-from app.web.server.routes import serve_class
-from app.web.workers.front import FrontServer
 from tests.support.workers import get
 
 
@@ -125,32 +123,6 @@ def test_everything_on_the_page_is_escaped(klass):
     assert "&lt;script&gt;alert(1)&lt;/script&gt;: the class" in page
     assert "&lt;b&gt;C9&lt;/b&gt;" in page
     assert "&lt;img src=x onerror=&quot;alert(1)&quot;&gt;-C2" in page
-
-
-class _Pool:
-    """What the front asks of its pool (the /class route asks nothing of it)."""
-
-    def choose(self, address):
-        return (1, 1, 1), None
-
-    def stats(self, last=None):
-        return {}
-
-
-@pytest.fixture
-def front():
-    servers: list[FrontServer] = []
-
-    def start(class_dir, token=None, teacher_token=None):
-        server = FrontServer("127.0.0.1", 0, token, teacher_token=teacher_token)
-        serve_class(server.door, class_dir)
-        server.serve(_Pool())
-        servers.append(server)
-        return server
-
-    yield start
-    for server in servers:
-        server.stop()
 
 
 def test_get_class_answers_the_page_on_this_machine_or_with_the_teachers_token(front, klass):
