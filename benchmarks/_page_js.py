@@ -25,3 +25,16 @@ PROJECT = """(name) => {
   const r = m.canvas.getBoundingClientRect();
   return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
 }"""
+WORLD_TO_SCREEN = """([x, y, z]) => {
+  const m = window.__viserMutable;
+  const root = m.nodeRefFromName[''] || m.scene;
+  const v = root.localToWorld(m.camera.position.clone().set(x, y, z)).project(m.camera);
+  const r = m.canvas.getBoundingClientRect();
+  return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
+}"""
+READY = """(names) => {
+  const m = window.__viserMutable;
+  if (!m || !m.canvas || !m.camera) return false;
+  for (const n of names) if (m.nodeRefFromName[n] === undefined) return false;
+  return getComputedStyle(m.canvas).opacity === '1';
+}"""

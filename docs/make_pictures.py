@@ -5,7 +5,8 @@
 A real demonstrator (`DemoServer`, the tracking task of Exp. IV, setting C2)
 and Debian's Chromium at 1280x800: the tool is dragged 3.2 cm off the red
 dot and held, so the picture shows the Lissajous curve, the pointer's cross,
-the hand, the proxy and its coupling, and the robot's force pulling back. The screenshot is scaled down to `--width` px.
+the hand, the proxy and its coupling, and the robot's force pulling back.
+The screenshot is scaled down to `--width` px.
 """
 
 from __future__ import annotations
@@ -24,17 +25,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository
 
 from app.telemetry.viewer import free_port  # noqa: E402
 from benchmarks._chromium import CHROMIUM, CHROMIUM_ARGS  # noqa: E402
-from benchmarks._page_js import PROJECT  # noqa: E402
+from benchmarks._page_js import PROJECT, READY, WORLD_TO_SCREEN  # noqa: E402
 
 VIEWPORT = {"width": 1280, "height": 800}
-READY = """() => { const m = window.__viserMutable;
-  return !!(m && m.canvas && m.camera && m.nodeRefFromName['/ws/tool/grab'] !== undefined
-            && getComputedStyle(m.canvas).opacity === '1'); }"""
-WORLD_TO_SCREEN = """([x, y]) => { const m = window.__viserMutable;
-  const root = m.nodeRefFromName[''] || m.scene;
-  const v = root.localToWorld(m.camera.position.clone().set(x, y, 0)).project(m.camera);
-  const r = m.canvas.getBoundingClientRect();
-  return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height]; }"""
 
 
 def _dist(a, b) -> float:
@@ -65,21 +58,22 @@ def page_picture(out: Path, width: int) -> None:
             )  # fmt: skip
             page = ctx.new_page()
             page.goto(server.url + "/")
-            page.wait_for_function(READY, timeout=120_000)
+            page.wait_for_function(READY, arg=["/ws/tool/grab"], timeout=120_000)
             tab = _wait(lambda: next(iter(server.tabs.values()), None), "a session")
             _wait(lambda: tab.page.echo.shown("world") is not None, "the first refresh")
             # the software-WebGL notice is headless Chromium's, not the page's
             page.add_style_tag(content='[class*="Notification-root"] { display: none; }')
             x0, y0 = page.evaluate(PROJECT, "/ws/tool/grab")
             sample = tab.session.snapshot().sample
-            x1, y1 = page.evaluate(WORLD_TO_SCREEN, [sample.px + 0.025, sample.py + 0.02])
+            x1, y1 = page.evaluate(WORLD_TO_SCREEN, [sample.px + 0.025, sample.py + 0.02, 0.0])
             page.mouse.move(x0, y0)
             page.mouse.down()
             for i in range(1, 21):  # 3.2 cm off the red dot in 0.6 s, then held
                 page.mouse.move(x0 + i / 20 * (x1 - x0), y0 + i / 20 * (y1 - y0))
                 time.sleep(0.03)
-            _wait(lambda: _dist(page.evaluate(PROJECT, "/ws/tool"), (x0, y0)) > 0.4 * _dist((x1, y1), (x0, y0)),
-                  "the tool drawn on its way")
+            far = 0.4 * _dist((x1, y1), (x0, y0))
+            _wait(lambda: _dist(page.evaluate(PROJECT, "/ws/tool"), (x0, y0)) > far,
+                  "the tool drawn on its way")  # fmt: skip
             time.sleep(0.3)
             shot = Path(user_data) / "page.png"
             page.screenshot(path=str(shot))

@@ -13,7 +13,7 @@ import re
 import shlex
 import subprocess
 import sys
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import pytest
@@ -115,7 +115,7 @@ def tool_of(words: list[str]):
     raise AssertionError(f"a README command with no known tool: {shlex.join(words)}")
 
 
-@lru_cache(maxsize=None)
+@cache
 def help_text(argv: tuple[str, ...]) -> str:
     done = subprocess.run(argv, capture_output=True, text=True, timeout=120, cwd=ROOT)
     assert done.returncode == 0, f"{shlex.join(argv)} failed: {done.stderr[-500:]}"

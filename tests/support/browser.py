@@ -18,26 +18,11 @@ import time
 from collections.abc import Callable
 
 from app.web.draw.shapes import canvas_aspect
-from benchmarks._page_js import PROJECT
+from benchmarks._page_js import PROJECT, READY, WORLD_TO_SCREEN
 from tests.support.chromium import CHROMIUM, CHROMIUM_ARGS, VIEWPORT
 from tests.support.waiting import until
 
 READY_TIMEOUT = 60.0  # s; software WebGL on 2 cores is slow to start
-
-_PROJECT = PROJECT
-_WORLD_TO_SCREEN = """([x, y, z]) => {
-  const m = window.__viserMutable;
-  const root = m.nodeRefFromName[''] || m.scene;
-  const v = root.localToWorld(m.camera.position.clone().set(x, y, z)).project(m.camera);
-  const r = m.canvas.getBoundingClientRect();
-  return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
-}"""
-_READY = """(names) => {
-  const m = window.__viserMutable;
-  if (!m || !m.canvas || !m.camera) return false;
-  for (const n of names) if (m.nodeRefFromName[n] === undefined) return false;
-  return getComputedStyle(m.canvas).opacity === '1';
-}"""
 
 
 def wait_for(pred: Callable[[], object], timeout: float, what: str, every: float = 0.05):
@@ -78,19 +63,19 @@ def wait_ready(page, nodes: list[str], client_ready: Callable[[], bool] | None =
     """Wait for the server-side client (if given) and the page's nodes and canvas."""
     if client_ready is not None:
         wait_for(client_ready, READY_TIMEOUT, "a client with a camera")
-    page.wait_for_function(_READY, arg=nodes, timeout=READY_TIMEOUT * 1000)
+    page.wait_for_function(READY, arg=nodes, timeout=READY_TIMEOUT * 1000)
 
 
 def node_xy(page, name: str) -> tuple[float, float]:
     """Screen position (CSS px) of scene node `name`."""
-    xy = page.evaluate(_PROJECT, name)
+    xy = page.evaluate(PROJECT, name)
     assert xy is not None, f"node {name} not in the page"
     return float(xy[0]), float(xy[1])
 
 
 def world_xy(page, x: float, y: float, z: float = 0.0) -> tuple[float, float]:
     """Screen position (CSS px) of viser world point (x, y, z)."""
-    sx, sy = page.evaluate(_WORLD_TO_SCREEN, [x, y, z])
+    sx, sy = page.evaluate(WORLD_TO_SCREEN, [x, y, z])
     return float(sx), float(sy)
 
 
