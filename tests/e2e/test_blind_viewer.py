@@ -26,7 +26,7 @@ from app.web.server.load_report import one_server_stats
 from app.web.server.routes import STATS_PATH, stats_route
 from scenes.presets import COMPARISONS
 from tests.support.browser import open_tab, view, wait_for
-from tests.support.live_viewer import live_entities, saving_live
+from tests.support.live_viewer import live_entities, live_rows, saving_live
 from tests.support.recordings import read_back
 
 pytestmark = pytest.mark.browser
@@ -84,8 +84,9 @@ def test_a_viewer_connected_before_the_run_sees_nothing_of_it(browser, demo_serv
 
         wait_for(done, RUN_S, "the virtual participant's run done", every=1.0)
         # After the run the live stream goes on: the client has it once samples arrive again.
-        n0 = len(temporal_ns(read_back(live), "signals/p"))
-        wait_for(lambda: len(temporal_ns(read_back(live), "signals/p")) > n0, 60,
+        rows0 = wait_for(lambda: live_rows(live), 60, "the live file readable")
+        n0 = len(temporal_ns(rows0, "signals/p"))
+        wait_for(lambda: len(temporal_ns(live_rows(live), "signals/p")) > n0, 60,
                  "live samples after the run")  # fmt: skip
     close_all()  # the tab's recording closed cleanly
 

@@ -36,6 +36,18 @@ def saving_live(grpc_uri: str, path: Path) -> Iterator[subprocess.Popen]:
             proc.wait(10)
 
 
+def live_rows(path: Path) -> dict[str, list[dict]]:
+    """What the client saved so far, as `tests.support.recordings.read_back` gives it
+    (empty while it has nothing readable yet: the file's last message may be half
+    written while the client runs)."""
+    from tests.support.recordings import read_back
+
+    try:
+        return read_back(path)
+    except Exception:  # not there yet, or a message still being written
+        return {}
+
+
 def live_entities(path: Path) -> set[str]:
     """The entity paths in what the client saved so far (empty while it has nothing
     readable yet)."""

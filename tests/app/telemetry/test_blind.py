@@ -9,11 +9,16 @@ import numpy as np
 
 from app.telemetry.sinks import open_telemetry
 from scenes.sample import samples_to_array
-from tests.support.live_viewer import live_entities, saving_live
+from tests.support.live_viewer import live_entities, live_rows, saving_live
 from tests.support.recordings import SETTINGS, T, read_back, series, synthetic
 from tests.support.waiting import until
 
 N = 800  # samples per part: before, during, after, 0.5 s each at 1600 Hz
+
+
+def live_p(live) -> np.ndarray:
+    """The times of the live client's signals/p so far (none while it is unreadable)."""
+    return series(live_rows(live).get("signals/p", []))[0]
 
 
 def test_a_blind_telemetry_sends_the_live_stream_nothing(tmp_path):
@@ -34,7 +39,7 @@ def test_a_blind_telemetry_sends_the_live_stream_nothing(tmp_path):
         tel.blind(False)
         tel.extend(parts[2])
         tel.flush()
-        until(lambda: len(series(read_back(live)["signals/p"])[0]) >= 2 * N, 30, "live samples")
+        until(lambda: len(live_p(live)) >= 2 * N, 30, "live samples")
     tel.close()
 
     seen, kept = read_back(live), read_back(path)
