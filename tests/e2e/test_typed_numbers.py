@@ -91,8 +91,9 @@ def test_every_numeric_field_takes_numbers_as_typed_and_refuses_the_rest(browser
 
 def test_f_tau_on_the_five_bar_and_typing_that_settles_without_enter(browser, demo):
     page, tab = open_tab(browser, demo)
-    tab.page.trial.gui_device.value = "A: five-bar linkage"  # as the dropdown would
-    tab.page.trial.on_world_choice(type("E", (), {"client": tab.client})())
+    trial = tab.page.trial
+    trial.gui_device.value = "A: five-bar linkage"  # as the dropdown would
+    trial.on_world_choice((trial.gui_device.value, trial.gui_task.value))
     wait_for(lambda: view(tab).device == "A", 20, "device A")
     field = tab.page.guidance.gui_params["F_tau"]
     wait_for(lambda: field.visible, 10, "the F_tau field")

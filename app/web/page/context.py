@@ -8,7 +8,8 @@ driver), refuses a value no control can send, shows an error, makes a typed numb
 field, and reads the world as the page last drew it. It never sees the page, so
 what the page shows and when it redraws stay the page's own.
 
-Panels' callbacks run on viser's threads and a command's result on the physics loop:
+Panels' callbacks run on the page-input worker (app/web/page/inputs.py: the value
+as the person sent it) and a command's result on the physics loop:
 what they show goes through the tab's inbox (app/web/page/inbox.py, `post`), and the
 page's refresh shows it. Only the refresh writes the page.
 """

@@ -6,7 +6,7 @@ arm into Arm, the autopilot into its checkbox, ...) once per change, through
 one `EchoGuard` (app/web/page/page.py, `Page._sync_panel`). `changed(key, value)`
 is True the first time a key is shown and whenever its value differs from
 the one shown last. A widget set from the session fires its own callback
-with no client (`event.client is None`), and the callbacks ignore those:
+with no client, and the page's inputs ignore those (app/web/page/inputs.py):
 showing a value never sends it back. After an input was refused,
 `forget(key)` shows the value in use again at the next refresh.
 

@@ -10,12 +10,14 @@ import math
 import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import pytest
 
 from app.cli.serve import add_parser, main
 from app.telemetry.viewer import free_port
+from app.web.page import inputs
 from app.web.page.panels.guidance import controller_menu, parameter_fields, setting_line
 from app.web.page.sound import force_level
 from app.web.server.demo import DemoServer
@@ -178,6 +180,26 @@ def test_a_law_that_fails_mid_run_falls_back_and_the_tab_says_so(plugged):
     t0 = tab.session.stats.sim_time
     until(lambda: tab.session.stats.sim_time > t0 + 0.1, what="the session to step on")
     assert tab.session.stats.error is None
+
+
+def test_the_law_chosen_is_applied_though_the_page_showed_the_old_one_before_the_handler_ran(
+    plugged,
+):
+    """viser sets the menu's value on its loop and runs the handler later: a re-show of
+    the law in use in between (a refresh cut short, an error) must not undo the choice."""
+    server, ws, cid = plugged
+    tab = server.tabs[cid]
+    g = tab.page.guidance
+    gate = threading.Event()
+    inputs._WORKER.submit(gate.wait, 30)  # the handler waits behind this
+    try:
+        gui_update(ws, g.gui_controller._impl.uuid, "spring with a gain G")
+        until(lambda: g.gui_controller.value == "spring with a gain G", what="the value set")
+        g.gui_controller.value = "PSMC (eq. 11)"  # the page shows the law in use again
+    finally:
+        gate.set()
+    until(lambda: tab.session.call(lambda w: w.setting.controller) == "gain_spring", what="law")
+    until(lambda: g.gui_controller.value == "spring with a gain G", what="the law shown")
 
 
 def test_serve_law_is_repeatable_and_a_bad_one_exits_2_before_anything_starts(capsys):

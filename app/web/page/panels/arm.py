@@ -17,6 +17,7 @@ from dataclasses import replace
 from app.realtime.drivers import own_arm, set_own_arm
 from app.web.draw.sending import Every
 from app.web.page.context import PageContext
+from app.web.page.inputs import on_input
 from app.web.page.numbers import NumberField, finite
 from scenes.arm import (
     ARM_PRESETS,
@@ -99,8 +100,8 @@ class ArmPanel:
                 self.gui_fields[name] = ctx.number_field(
                     label, label, unit, lo, hi, lambda x, n=name: self.set_field(n, x)
                 )
-        self.gui_preset.on_update(self._on_arm_preset)
-        self.gui_feedforward.on_update(self._on_feedforward)
+        on_input(self.gui_preset, self._on_arm_preset)
+        on_input(self.gui_feedforward, self._on_feedforward)
 
     def set_field(self, name: str, value: float) -> None:
         label, unit, lo, hi, _ = ARM_FIELDS[name]
@@ -111,9 +112,8 @@ class ArmPanel:
             lambda w: set_own_arm(w, replace(own_arm(w), **{name: value})), f"{label}: "
         )
 
-    def _on_arm_preset(self, event) -> None:
-        name = self.gui_preset.value
-        if event.client is None or name == CUSTOM_ARM:
+    def _on_arm_preset(self, name: str) -> None:
+        if name == CUSTOM_ARM:
             return
 
         def apply(w) -> None:
@@ -122,10 +122,8 @@ class ArmPanel:
 
         self.ctx.submit(apply, f"arm {name}: ")
 
-    def _on_feedforward(self, event) -> None:
-        if event.client is None:
-            return
-        on = bool(self.gui_feedforward.value)
+    def _on_feedforward(self, value: bool) -> None:
+        on = bool(value)
         self.ctx.submit(
             lambda w: set_own_arm(w, replace(own_arm(w), feedforward=on)), "feed-forward: "
         )

@@ -19,6 +19,7 @@ from collections.abc import Iterable
 import viser
 
 from app.web.page.context import PageContext
+from app.web.page.inputs import on_input
 from app.web.page.numbers import NumberField, finite
 from controllers.laws import LAWS, STANDARD_PARAMS, Law, law_fields
 from scenes.presets import get_setting
@@ -106,10 +107,10 @@ class GuidancePanel:
             self.gui_log[name] = h = gui.add_slider(
                 f"log10 {name}", lo, hi, step, lo, hint=f"{name} on a log scale ({unit})"
             )
-            h.on_update(lambda e, n=name: self._on_log(e, n))
+            on_input(h, lambda x, n=name: self._on_log(x, n))
         self.gui_setting = gui.add_markdown("")
         self.gui_presets.on_click(lambda e: self._on_preset(e.target.value))
-        self.gui_controller.on_update(self._on_controller)
+        on_input(self.gui_controller, self._on_controller)
 
     def label_of(self, controller: str) -> str:
         """The menu entry of law `controller` (a law registered after this page: its name)."""
@@ -147,18 +148,13 @@ class GuidancePanel:
 
         self.ctx.submit(apply, f"preset {name}: ")
 
-    def _on_controller(self, event) -> None:
-        if event.client is None:
-            return
-        c = self.menu.get(self.gui_controller.value)
+    def _on_controller(self, label: str) -> None:
+        c = self.menu.get(label)
         if c is None:
-            return self.ctx.refuse("controller", self.gui_controller.value, self.menu)
+            return self.ctx.refuse("controller", label, self.menu)
         self.ctx.submit(lambda w: w.set_setting(w.setting.with_(controller=c)), "controller: ")
 
-    def _on_log(self, event, name: str) -> None:
-        if event.client is None:
-            return
-        x = self.gui_log[name].value
+    def _on_log(self, x: float, name: str) -> None:
         lo, hi, _ = LOG_SLIDERS[name]
         if not (finite(x) and lo <= x <= hi):
             return self.ctx.refuse(f"log10 {name}", x, (f"[{lo:g}, {hi:g}]",))

@@ -16,6 +16,7 @@ from app.realtime.autopilot import carry_over, disengage, engage
 from app.realtime.drivers import carry_arm
 from app.realtime.world_view import WorldView, build_world
 from app.web.page.context import PageContext
+from app.web.page.inputs import on_input
 from app.web.page.panels.guidance import PRESETS
 
 DEVICES = {"B: lightweight stylus": "B", "A: five-bar linkage": "A"}
@@ -51,11 +52,12 @@ class TrialPanel:
             lambda e: ctx.submit(lambda w: w.start_trial(), "start trial: ", keep_message=True)
         )
         self.gui_reset.on_click(lambda e: self.reset())
-        self.gui_pause.on_update(self.on_pause)
-        self.gui_autopilot.on_update(self.on_autopilot)
-        self.gui_record.on_update(self.on_record_toggle)
-        self.gui_task.on_update(self.on_world_choice)
-        self.gui_device.on_update(self.on_world_choice)
+        on_input(self.gui_pause, self.on_pause)
+        on_input(self.gui_autopilot, self.on_autopilot)
+        on_input(self.gui_record, self.on_record_toggle)
+        both = lambda: (self.gui_device.value, self.gui_task.value)  # noqa: E731
+        on_input(self.gui_task, self.on_world_choice, both)
+        on_input(self.gui_device, self.on_world_choice, both)
 
     # ----------------------------------------------------------- from the session
 
@@ -88,28 +90,24 @@ class TrialPanel:
     def _unpaused(self) -> None:
         self.gui_pause.value = False
 
-    def on_pause(self, event) -> None:
-        if event.client is None:
-            return
+    def on_pause(self, on: bool) -> None:
         self.ctx.touch()
-        self.ctx.session.pause(bool(self.gui_pause.value))
+        self.ctx.session.pause(bool(on))
 
-    def on_world_choice(self, event) -> None:
-        if event.client is None:
-            return
+    def on_world_choice(self, chosen: tuple[str, str]) -> None:
+        """The (device, task) menus as the person set them."""
         ctx = self.ctx
-        device = DEVICES.get(self.gui_device.value)
-        task = TASK_MENU.get(self.gui_task.value)
+        device, task = DEVICES.get(chosen[0]), TASK_MENU.get(chosen[1])
         if device is None:
-            return ctx.refuse("device", self.gui_device.value, DEVICES)
+            return ctx.refuse("device", chosen[0], DEVICES)
         if task is None:
-            return ctx.refuse("task", self.gui_task.value, TASK_MENU)
+            return ctx.refuse("task", chosen[1], TASK_MENU)
         name = ctx.view.setting.name if ctx.view is not None else "C2"
         name = name if name in PRESETS else "C2"
         try:  # built here, handed over whole: only the session's batches touch it after
             world = build_world(device, task, name)
         except ImportError as exc:  # e.g. the five-bar without pinocchio
-            ctx.show_error(f"{self.gui_device.value} is not available in this build ({exc})")
+            ctx.show_error(f"{chosen[0]} is not available in this build ({exc})")
             return
         except Exception as exc:
             ctx.show_error(f"change task/device: {exc}")
@@ -123,19 +121,14 @@ class TrialPanel:
 
         ctx.submit(swap, "change task/device: ")
 
-    def on_autopilot(self, event) -> None:
-        if event.client is None:
-            return  # our own sync from the session
-        on = self.gui_autopilot.value
+    def on_autopilot(self, on: bool) -> None:
         self.ctx.submit(engage if on else disengage, "autopilot: ")
 
-    def on_record_toggle(self, event) -> None:
-        if event.client is None:
-            return  # our own reset after a failure
+    def on_record_toggle(self, on: bool) -> None:
         ctx = self.ctx
         ctx.touch()
         if self.on_record is None:
             ctx.show_error("recording is not available here")
             return
-        self.on_record(self.gui_record.value)  # only sets: the recorder's thread opens the file
+        self.on_record(on)  # only sets: the recorder's thread opens the file
         ctx.clear_error()
