@@ -35,7 +35,6 @@ def _same(a, b) -> bool:
 def test_two_workers_run_the_classs_virtual_participants_0_and_1(browser, tmp_path):
     args = ("--workers", "2", "--port", "0", "--rerun", "off", "--class", str(tmp_path))
     with serving(*args, timeout=120) as (proc, line):
-        assert line, "the URL"
         collect_output(proc)  # (the pipe never fills)
         pages = [browser.open(line.split()[2]) for _ in range(2)]
         for page in pages:

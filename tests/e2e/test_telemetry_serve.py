@@ -35,7 +35,6 @@ def _stepping_tab(port: int) -> dict | None:
 def test_serve_record_survives_sigint_with_a_complete_file(browser, tmp_path: Path) -> None:
     path = tmp_path / "serve.rrd"
     with serving("--port", "0", "--record", str(path), timeout=120) as (proc, line):
-        assert line, "the URL"
         port = front_port(line)
         browser.open(line.split()[2])
         # Not a fixed wait: the tab's session says it has stepped (however loaded the machine).

@@ -54,7 +54,6 @@ def test_two_tabs_land_on_two_workers_both_run_and_sigterm_closes_both_recording
     record = tmp_path / "run.rrd"
     args = ("--workers", "2", "--port", "0", "--record", str(record), "--rerun", "web")
     with serving(*args, timeout=120) as (proc, line):
-        assert line, "the URL"
         port = front_port(line)
         page1, page2 = _two_tabs(browser, line.split()[2])
         p1, p2 = _port_of(page1), _port_of(page2)
@@ -86,7 +85,6 @@ def test_two_tabs_land_on_two_workers_both_run_and_sigterm_closes_both_recording
 
 def test_a_killed_worker_is_reported_the_other_serves_on_and_its_tab_hears_why(browser):
     with serving("--workers", "2", "--port", "0", "--rerun", "off", timeout=120) as (proc, line):
-        assert line, "the URL"
         lines = collect_output(proc)
         port = front_port(line)
         page1, page2 = _two_tabs(browser, line.split()[2])

@@ -5,17 +5,19 @@ from __future__ import annotations
 import contextlib
 import subprocess
 import sys
-import time
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 
 ROOT = str(Path(__file__).resolve().parents[2])  # the repository
+URL_LINE = "haptic-guide: open"
 
 
 @contextlib.contextmanager
 def serving(*args: str, timeout: float = 30.0) -> Iterator[tuple[subprocess.Popen, str]]:
-    """Run `python -m app serve *args`; yields (process, the "haptic-guide: open" line,
-    or "" if none came within `timeout` s). The process is killed on the way out."""
+    """Run `python -m app serve *args`; yields (process, the "haptic-guide: open" line).
+    No such line within `timeout` s (or the process ended first) fails the test with
+    what it printed and its exit code. The process is killed on the way out."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "app", "serve", *args],
         cwd=ROOT,
@@ -23,11 +25,25 @@ def serving(*args: str, timeout: float = 30.0) -> Iterator[tuple[subprocess.Pope
         stderr=subprocess.STDOUT,
         text=True,
     )
+    lines: list[str] = []
+    seen = threading.Event()
+
+    def read() -> None:  # up to the URL line; the test may read the rest
+        for line in proc.stdout:
+            lines.append(line)
+            if URL_LINE in line:
+                break
+        seen.set()
+
     try:
-        line, end = "", time.monotonic() + timeout
-        while "haptic-guide: open" not in line and time.monotonic() < end:
-            line = proc.stdout.readline()
-        yield proc, line if "haptic-guide: open" in line else ""
+        threading.Thread(target=read, daemon=True).start()
+        seen.wait(timeout)
+        url = next((x for x in lines if URL_LINE in x), "")
+        assert url, (
+            f"serve {' '.join(args)} printed no URL within {timeout:g} s (exit code "
+            f"{proc.poll()}); it printed:\n{''.join(lines)[-3000:]}"
+        )
+        yield proc, url
     finally:
         if proc.poll() is None:
             proc.kill()

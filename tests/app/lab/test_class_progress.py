@@ -130,7 +130,6 @@ def test_serve_beyond_loopback_prints_the_students_link_and_the_teachers_own(tmp
     assert address is not None  # this machine has a network address to share
     with serving("--host", "0.0.0.0", "--port", "0", "--workers", "1", "--rerun", "off",
                  "--class", str(tmp_path)) as (proc, line):  # fmt: skip
-        assert line, "serve printed no address"
         lines = [line] + [proc.stdout.readline() for _ in range(3)]
     students = next(x for x in lines if "the students' link:" in x).split()[-1]
     teacher = next(x for x in lines if "the class (" in x).split()[-1]

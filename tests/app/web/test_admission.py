@@ -51,7 +51,6 @@ def _sessions(port: int, tabs) -> dict[int, int]:
 def test_page_requests_that_never_connect_hold_no_seat_and_every_limit_counts_sessions():
     args = (*WORKERS, "--max-sessions", "4", "--max-sessions-per-address", "3")
     with serving(*args, timeout=120) as (proc, line):
-        assert line, "the URL"
         lines = collect_output(proc)
         port = front_port(line)
         # The jam: 4 bare GETs from 4 addresses, 5 from one, within a second or so.
@@ -87,7 +86,6 @@ def test_page_requests_that_never_connect_hold_no_seat_and_every_limit_counts_se
 
 def test_malformed_http_gets_a_400_and_the_log_one_line_a_second_per_kind():
     with serving(*WORKERS, timeout=120) as (proc, line):
-        assert line, "the URL"
         lines = collect_output(proc)
         port = front_port(line)
         for target, who in ((port, "haptic-guide"), (worker(port, 2)["port"], "worker 2")):

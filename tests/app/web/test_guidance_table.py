@@ -16,7 +16,6 @@ from pathlib import Path
 import pytest
 
 from app.cli.serve import add_parser, main
-from app.telemetry.viewer import free_port
 from app.web.page import inputs
 from app.web.page.panels.guidance import controller_menu, parameter_fields, setting_line
 from app.web.page.sound import force_level
@@ -233,8 +232,7 @@ def test_serve_with_a_students_law_starts_and_a_bad_law_stops_it_first():
         "haptic-guide serve: error: examples/spring_law.py has no attribute 'X'; "
         "the laws it defines: LAW"
     ]
-    with serving("--rerun", "off", "--port", str(free_port()), "--law", spring) as (proc, line):
-        assert line, "the URL"
+    with serving("--rerun", "off", "--port", "0", "--law", spring) as (proc, _):
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=15) == 0
 

@@ -259,7 +259,6 @@ def _sessions(stats: dict) -> dict[int, int]:
 
 def test_tabs_land_on_different_workers_and_a_killed_worker_is_reported_and_restarted():
     with serving("--workers", "2", "--port", "0", "--rerun", "off", timeout=120) as (proc, line):
-        assert line, "the URL"
         lines = collect_output(proc)
         port = front_port(line)
         (p1, ws1), (p2, ws2) = _tab_on_a_worker(port), _tab_on_a_worker(port)
@@ -332,7 +331,6 @@ def _try_bind(sock: socket.socket, port: int) -> bool:
 
 def test_a_worker_that_cannot_come_back_stays_down_and_without_workers_serve_exits_1():
     with serving("--workers", "2", "--port", "0", "--rerun", "off", timeout=120) as (proc, line):
-        assert line, "the URL"
         lines = collect_output(proc)
         port = front_port(line)
         first, second = worker(port, 1), worker(port, 2)
