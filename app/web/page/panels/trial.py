@@ -55,9 +55,11 @@ class TrialPanel:
         on_input(self.gui_pause, self.on_pause)
         on_input(self.gui_autopilot, self.on_autopilot)
         on_input(self.gui_record, self.on_record_toggle)
-        both = lambda: (self.gui_device.value, self.gui_task.value)  # noqa: E731
-        on_input(self.gui_task, self.on_world_choice, both)
-        on_input(self.gui_device, self.on_world_choice, both)
+        on_input(self.gui_task, self.on_world_choice, self._world_menus)
+        on_input(self.gui_device, self.on_world_choice, self._world_menus)
+
+    def _world_menus(self) -> tuple[str, str]:
+        return self.gui_device.value, self.gui_task.value
 
     # ----------------------------------------------------------- from the session
 
