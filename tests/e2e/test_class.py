@@ -184,7 +184,8 @@ def test_the_class_view_to_project_the_join_code_progress_and_the_teachers_contr
     assert page.inner_text("p.running") == "Taking part now: 1"
     item = page.inner_text("ul.progress li")
     assert re.fullmatch(r"trial \d+ of 36( \(practice\))? \(virtual\)", item), item
-    assert not re.search(r"C\d|PD", page.inner_text("aside"))  # no setting's name
+    aside = page.inner_text("aside").replace(demo.url, "")  # (its random token may hold "C6")
+    assert not re.search(r"C\d|PD", aside)  # no setting's name
 
     # The download is trials.csv's bytes.
     with page.expect_download() as got:
