@@ -1,6 +1,6 @@
 """The workspace's shapes: line-segment arrays (m), the nodes that show them, the view.
 
-Rings, the 1 cm grid, polylines and force arrows as (n, 2, 3) segment
+Rings, the 5 cm grid, polylines and force arrows as (n, 2, 3) segment
 arrays (pure numpy); `add_lines` and `add_pad` add the two kinds of node the
 workspace is made of (app/web/draw/workspace.py, app/web/draw/compare_overlay.py);
 `workspace_frame` and `camera_height` say what the camera shows; `effort_width`
@@ -11,7 +11,10 @@ each one as its own quad), so curves get no more segments than the eye can
 tell: a ring gets as many as keep its chords within `CHORD_TOL` of the
 circle, and `simplify` drops the points of a path that lie within
 `CHORD_TOL` of the path through the others. At the default zoom a pixel is
-about 0.3 mm: these are the same pictures.
+about 0.3 mm: these are the same pictures. A long line costs the most: software
+WebGL shades it along its whole length, so the grid's lines are 5 cm apart
+(a 1 cm grid was 122 lines across the canvas, about as much of a dragged
+frame as all the rest of bare viser's page: docs/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ __all__ = [
     "CAMERA_FOV",
     "CHORD_TOL",
     "FORCE_SCALE",
+    "GRID_STEP",
     "MIN_ASPECT",
     "NONE",
     "add_lines",
@@ -36,7 +40,6 @@ __all__ = [
     "camera_height",
     "canvas_aspect",
     "grid",
-    "grid_colors",
     "look_down",
     "polyline",
     "ring",
@@ -51,6 +54,7 @@ FORCE_SCALE = 0.03  # arrow length per newton, m/N (the robot's 1 N: 3 cm)
 ARROW_MAX = 0.08  # longest arrow drawn (the hand's force is capped there), m
 CHORD_TOL = 5e-5  # farthest a drawn curve strays from the true one, m (~1/6 px)
 RING_SEGMENTS = (8, 48)  # fewest and most segments of a ring
+GRID_STEP = 0.05  # the grid's spacing, m
 
 
 def workspace_frame(v: WorldView, aspect: float = MIN_ASPECT) -> tuple[tuple[float, float], float]:
@@ -113,30 +117,16 @@ def ring(centre, radius: float, z: float, n: int | None = None) -> np.ndarray:
     return np.stack((pts[:-1], pts[1:]), axis=1)
 
 
-def _grid_lines(half: float) -> tuple[np.ndarray, np.ndarray]:
-    """x = const and y = const lines every 1 cm over [-half, half]; True every 5 cm."""
-    n = round(half / 0.01)
-    k = np.arange(-n, n + 1)
-    c = k * 0.01
+def grid(half: float) -> np.ndarray:
+    """The grid over [-half, half] (m) as segments: x = const and y = const lines
+    every `GRID_STEP`."""
+    n = round(half / GRID_STEP)
+    c = np.arange(-n, n + 1) * GRID_STEP
     vert = np.stack(
         (np.column_stack((c, -half + 0 * c, 0 * c)), np.column_stack((c, half + 0 * c, 0 * c))),
         axis=1,
     )
-    horiz = vert[:, :, [1, 0, 2]]
-    major = np.concatenate((k % 5 == 0, k % 5 == 0))
-    return np.concatenate((vert, horiz)).astype(np.float32), major
-
-
-def grid(half: float) -> np.ndarray:
-    """The 1 cm grid over [-half, half] (m) as segments."""
-    return _grid_lines(half)[0]
-
-
-def grid_colors(half: float) -> np.ndarray:
-    """The grid's colours: light grey, every 5th line darker."""
-    major = _grid_lines(half)[1]
-    c = np.where(major[:, None], 200, 235).astype(np.uint8)
-    return np.repeat(np.repeat(c[:, None, :], 2, axis=1), 3, axis=2)
+    return np.concatenate((vert, vert[:, :, [1, 0, 2]])).astype(np.float32)
 
 
 def polyline(xy: np.ndarray, z: float) -> np.ndarray:

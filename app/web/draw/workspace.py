@@ -44,6 +44,7 @@ from app.web.draw.shapes import (
     ARROW_MAX,
     CAMERA_FOV,
     FORCE_SCALE,
+    GRID_STEP,
     MIN_ASPECT,
     NONE,
     add_lines,
@@ -53,7 +54,6 @@ from app.web.draw.shapes import (
     canvas_aspect,
     effort_width,
     grid,
-    grid_colors,
     look_down,
     polyline,
     ring,
@@ -77,6 +77,7 @@ TRAIL_PERIOD = 1 / 15  # wall time between trail redraws, s (its head lags the t
 TRAIL_STILL = 2e-4  # a trail spanning less than this is not drawn, m
 BLUE, RED, ORANGE, GREEN = (30, 90, 255), (230, 30, 30), (255, 140, 0), (20, 160, 60)
 GREY, PURPLE, DARK, BLACK = (120, 120, 120), (150, 60, 200), (60, 60, 60), (0, 0, 0)
+GRID_GREY = (200, 200, 200)
 TRAIL_OLD = (215, 225, 255)  # the colour the trail fades to
 POINTER_ARM = 0.002  # half-length of the pointer cross's bars, m
 HAND_RADIUS = 0.0015  # the hand ring, m
@@ -110,8 +111,9 @@ class Workspace:
 
     def _add_geometry(self, sc: viser.SceneApi) -> None:
         """The static parts: the grid, the centre, targets and curve."""
-        # Scale: 1 cm grid lines, every 5th darker (plain lines: cheap in software WebGL).
-        self.grid = add_lines(sc, "/ws/grid", grid(0.3), grid_colors(0.3), 1.0)
+        # Scale: light grey lines every 5 cm (few: a long line is what software WebGL
+        # pays for most, app/web/draw/shapes.py).
+        self.grid = add_lines(sc, "/ws/grid", grid(0.3), GRID_GREY, 1.0)
         # The centre, the targets and their tolerance rings: one node (one draw).
         self.n_targets = add_lines(sc, "/ws/targets", ring((0, 0), 0.0025, 0.0), DARK, 1.5)
         self.n_curve = add_lines(sc, "/ws/curve", ring((0, 0), 0.01, 0.0), RED, 1.5)
@@ -196,10 +198,12 @@ class Workspace:
         self.n_tool.radius = v.tool_diameter / 2
         self.n_links.visible = bool(v.segments)
         (cx, cy), extent = workspace_frame(v)
-        half = math.ceil(2 * extent / 0.05) * 0.05
-        self.grid.points = grid(half)
-        self.grid.colors = grid_colors(half)
-        self.grid.position = (round(cx / 0.05) * 0.05, round(cy / 0.05) * 0.05, -0.002)
+        half = math.ceil(2 * extent / GRID_STEP) * GRID_STEP
+        lines = grid(half)
+        self.grid.points = lines
+        self.grid.colors = np.broadcast_to(np.array(GRID_GREY, np.uint8), lines.shape)
+        step = GRID_STEP
+        self.grid.position = (round(cx / step) * step, round(cy / step) * step, -0.002)
         self.n_countdown.position = (cx, cy + extent - 0.015, 0.01)
         self.compare.place(cx, cy, extent)
         self._framed, self._fit = v, None

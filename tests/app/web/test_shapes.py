@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from app.web.draw.shapes import CHORD_TOL, ring, ring_segments, simplify
+from app.web.draw.shapes import CHORD_TOL, GRID_STEP, grid, ring, ring_segments, simplify
 from app.web.draw.trail import CHUNK_S, FadingTrail
 
 
@@ -21,6 +21,19 @@ def test_a_ring_has_as_few_segments_as_keep_it_within_the_tolerance():
         assert seg.shape == (n, 2, 3)
         assert np.allclose(np.hypot(seg[:, 0, 0] - 0.1, seg[:, 0, 1] - 0.2), radius)
     assert ring_segments(0.0) == 8 and ring_segments(10.0) == 48
+
+
+def test_the_grid_is_few_long_lines_every_grid_step_across_the_square():
+    half = 0.25
+    seg = grid(half)
+    n = round(2 * half / GRID_STEP) + 1  # lines per direction
+    assert seg.shape == (2 * n, 2, 3) and seg.dtype == np.float32
+    vert, horiz = seg[:n], seg[n:]
+    assert np.allclose(vert[:, 0, 0], vert[:, 1, 0])  # x = const
+    assert np.allclose(np.diff(vert[:, 0, 0]), GRID_STEP)
+    assert np.allclose(vert[:, :, 1], [-half, half])  # each across the whole square
+    assert np.allclose(horiz[:, :, [1, 0]], vert[:, :, [0, 1]])  # the same, turned
+    assert np.allclose(seg[:, :, 2], 0.0)
 
 
 def _distance_to_path(q: np.ndarray, path: np.ndarray) -> np.ndarray:
