@@ -39,6 +39,7 @@ __all__ = [
     "arrow",
     "camera_height",
     "canvas_aspect",
+    "floor_triangle",
     "grid",
     "look_down",
     "polyline",
@@ -127,6 +128,14 @@ def grid(half: float) -> np.ndarray:
         axis=1,
     )
     return np.concatenate((vert, vert[:, :, [1, 0, 2]])).astype(np.float32)
+
+
+def floor_triangle(radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices, faces) of one triangle in z = 0 around the origin, its corners
+    `radius` (m) away: a floor whose edges are at radius / 2 from the middle."""
+    a = np.radians([90.0, 210.0, 330.0])
+    vertices = np.column_stack((radius * np.cos(a), radius * np.sin(a), np.zeros(3)))
+    return vertices.astype(np.float32), np.array([[0, 1, 2]], np.uint32)
 
 
 def polyline(xy: np.ndarray, z: float) -> np.ndarray:

@@ -53,6 +53,7 @@ from app.web.draw.shapes import (
     camera_height,
     canvas_aspect,
     effort_width,
+    floor_triangle,
     grid,
     look_down,
     polyline,
@@ -161,10 +162,14 @@ class Workspace:
         # space, so they do not orbit the camera off the top-down view (wheel
         # zooms, right-drag pans, "Reset View" returns). A press near the tool
         # grabs it, as on the tool. A wireframe takes the same drags (the
-        # browser hit-tests its faces) and costs a few lines, not a canvas; a
-        # triangle (3 segments, circumradius 4 m) has the fewest of them.
-        self.n_floor = add_pad(sc, "/ws/floor", 4.0, (255, 255, 255), 0.0, -0.003,
-                               height=0.0001, wireframe=True, radial_segments=3)  # fmt: skip
+        # browser hit-tests its faces) and costs only the lines it draws: one
+        # triangle (circumradius 4 m) has its three far outside the view. (A
+        # 3-sided cylinder's caps drew six spokes through the middle of it:
+        # about 5 ms of a software-WebGL frame, docs/benchmarks.md.)
+        self.n_floor = sc.add_mesh_simple(
+            "/ws/floor", *floor_triangle(4.0), color=(255, 255, 255), wireframe=True,
+            opacity=0.0, cast_shadow=False, receive_shadow=False, position=(0, 0, -0.003),
+        )  # fmt: skip
 
     def redraw(self) -> None:
         """Draw the state at the next `draw_state` even if nothing moved."""
