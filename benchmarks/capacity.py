@@ -20,6 +20,9 @@ mean much):
    with `--repo before,after`, each checkout's dragging tabs against the one floor;
 4. tabs nobody touches (they only receive the stream), the same way, against the
    floor of a one-node page (target >= 1x);
+   and what of it is the dragged world's steps alone (serve_floor.dragged_world_cpu:
+   the default scene stepped as serve steps it, the hand pulled at 20 Hz): the part no
+   page can cut with the paper's T = 1/1600 s;
 5. an idle tab's cost: (server CPU with the smallest count of 4. - the server alone)
    / that count, against its world's steps alone (the step x 1600 Hz; target <= 1.2x);
    and, CPU only, the tab counts the cores would hold at the per-tab costs of 3. and 4.
@@ -38,6 +41,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from app.web.server.tab import REFRESH_HZ  # noqa: E402
 from benchmarks import serve_floor, serve_sessions  # noqa: E402
 
 
@@ -107,6 +111,11 @@ def main() -> int:
           f"{serve_floor.STEP_HZ:g} Hz; a dragging tab is held when in real time at >= "
           f"{serve_sessions.HELD_REFRESHES:g} refreshes/s", flush=True)  # fmt: skip
 
+    dragged_world = serve_floor.dragged_world_cpu()
+    print(f"  a dragged tab's world in its session, nothing else: {100 * dragged_world:.2f} "
+          f"% of a core = {1e3 * dragged_world / REFRESH_HZ:.2f} ms per refresh",
+          flush=True)  # fmt: skip
+
     alone = _alone(W, args.seconds)
     print(f"  the server alone, no tab: {100 * alone:.1f} % of a core", flush=True)
 
@@ -135,6 +144,11 @@ def main() -> int:
                         for r in rows)  # fmt: skip
         print(f"  server CPU per refresh delivered{tag} / bare viser's per frame at K {k_page} "
               f"({1e3 * floor_frame:.2f} ms): {per} (target <= 1.5x)")  # fmt: skip
+        world = dragged_world / REFRESH_HZ / floor_frame
+        print(f"    of which the dragged world's steps alone: {world:.2f}x; so a page that cost "
+              f"bare viser's frame and nothing more would cost {1 + world:.2f}x; the most tabs "
+              f"the cores hold at bare viser's cost + those steps: "
+              f"{cores / (floor_frame * REFRESH_HZ + dragged_world):.0f}")  # fmt: skip
         drag_tab = (rows[0]["cpu"] - alone) / rows[0]["n"]
         print(f"  per dragging tab, CPU only{tag}: {100 * drag_tab:.2f} % of a core "
               f"({rows[0]['n']} tabs, less the server alone) -> {cores / drag_tab:.0f} tabs = "

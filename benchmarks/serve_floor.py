@@ -125,6 +125,38 @@ def step_us() -> float:
     return median_us(cases()["world_step_point_tool_psmc_us"], 2000, 7)
 
 
+def dragged_world_cpu(seconds: float = 4.0) -> float:
+    """The CPU (fraction of a core) of a dragged tab's world in its session, stepped
+    as serve steps it and nothing else: the default scene, a batch every
+    `BATCH_PERIOD` of a clock run here (so the machine's load does not change the
+    work), the hand pulled to the next point of a circle at the tabs' `DRAG_HZ`, a
+    snapshot at each of the page's `REFRESH_HZ` refreshes; no page, no viser."""
+    from app.realtime.session import BATCH_PERIOD, Session
+    from app.realtime.world_view import build_world, view_of
+    from app.web.page.drags import _take_over
+    from app.web.server.tab import REFRESH_HZ
+    from benchmarks._tab_clients import DRAG_HZ
+
+    now = [0.0]
+    session = Session(build_world("B", "positioning", "C2"), view=view_of, clock=lambda: now[0])
+    session.advance(0.0)
+    session.submit(lambda w: _take_over(w, 0.05, 0.0))
+    drag = refresh = 0.0
+    c0, k = time.process_time(), 0
+    while now[0] < seconds:
+        k += 1
+        now[0] = k * BATCH_PERIOD
+        if now[0] >= drag:
+            x, y = 0.05 * math.cos(now[0]), 0.05 * math.sin(now[0])
+            session.submit(lambda w, x=x, y=y: w.hand.set_target(x, y))
+            drag += 1.0 / DRAG_HZ
+        session.advance(now[0])
+        if now[0] >= refresh:
+            session.snapshot()
+            refresh += 1.0 / REFRESH_HZ
+    return (time.process_time() - c0) / seconds
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--counts", default="5,10", help="tab counts, e.g. 5,10")
