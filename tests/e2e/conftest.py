@@ -12,7 +12,6 @@ from typing import TYPE_CHECKING
 
 import pytest
 
-from app.telemetry.viewer import free_port
 from tests.support.browser import Browser
 from tests.support.chromium import CHROMIUM
 
@@ -50,7 +49,7 @@ def demo_server() -> Iterator[Callable[..., DemoServer]]:
     servers: list[DemoServer] = []
 
     def start(**kwargs) -> DemoServer:
-        servers.append(DemoServer(port=free_port(), verbose=False, **kwargs))
+        servers.append(DemoServer(port=0, verbose=False, **kwargs))
         return servers[-1]
 
     try:

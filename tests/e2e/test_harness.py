@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import pytest
 
-from app.telemetry.viewer import free_port
 from tests.support.browser import drag, node_xy, wait_for, wait_ready
 
 pytestmark = pytest.mark.browser
@@ -13,7 +12,7 @@ pytestmark = pytest.mark.browser
 def test_drag_reaches_on_drag(browser):
     import viser
 
-    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     try:
         server.scene.configure_environment_map(None)
         server.initial_camera.position = (0.0, 0.0, 0.5)

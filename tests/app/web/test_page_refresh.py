@@ -17,7 +17,6 @@ import viser
 
 from app.realtime.session import Session
 from app.realtime.world_view import build_world, view_of
-from app.telemetry.viewer import free_port
 from app.web.draw.sending import SEND_TOL, Every, Sent
 from app.web.page.echo import EchoGuard
 from tests.support.raw_client import become_a_tab, connect
@@ -99,7 +98,7 @@ def _read_all(ws) -> None:
 
 @pytest.fixture(scope="module")
 def client():
-    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     ws = connect(server.get_port())
     threading.Thread(target=_read_all, args=(ws,), daemon=True).start()
     try:

@@ -48,9 +48,9 @@ def test_parser_defaults_follow_contract_2():
 
 def test_bad_scene_or_setting_is_a_clear_error():
     with pytest.raises(ValueError, match="unknown scene"):
-        DemoServer(port=free_port(), scene="nowhere", verbose=False)
+        DemoServer(port=0, scene="nowhere", verbose=False)
     with pytest.raises(ValueError, match="setting"):
-        DemoServer(port=free_port(), setting="C9", verbose=False)
+        DemoServer(port=0, setting="C9", verbose=False)
 
 
 def test_serve_prints_the_url_serves_the_page_and_stops_on_sigterm():
@@ -65,7 +65,7 @@ def test_serve_prints_the_url_serves_the_page_and_stops_on_sigterm():
 
 @pytest.mark.parametrize("encoding", ["identity", "gzip"])
 def test_the_page_carries_its_lines_for_touch_screens_before_viser_s(encoding):
-    server = DemoServer(port=free_port(), verbose=False)
+    server = DemoServer(port=0, verbose=False)
     try:
         for path in ("/", "/?fixedDpr=0.5", "/index.html"):
             req = urllib.request.Request(server.url + path, headers={"Accept-Encoding": encoding})
@@ -124,7 +124,7 @@ def test_serve_with_record_writes_an_rrd_per_tab(tmp_path):
     from app.cli.serve import attach_telemetry
     from app.realtime.session import Session
 
-    server = DemoServer(port=free_port(), verbose=False)
+    server = DemoServer(port=0, verbose=False)
     try:
         args = SimpleNamespace(record=str(tmp_path / "s.rrd"), rerun="off")
         close = attach_telemetry(server, args)
