@@ -5,8 +5,10 @@
 "ours": the demonstrator's `DemoServer`, imported from the current folder
 (so `--repo /work/main` measures that checkout's page). "bare": a viser
 server with one draggable disc, nothing else (the environment map off and
-the camera straight down, as on our page). Both add a probe node and then
-answer one command per line of stdin with one line `@@ ...` on stdout:
+the camera straight down, as on our page); with `BARE_EXTRA=KIND:K` in its
+environment, K still shapes besides (`extra_shapes`: what a node costs a
+frame). Both add a probe node and then answer one command per line of stdin
+with one line `@@ ...` on stdout:
 
     tab            wait for a browser tab whose camera has arrived -> @@ ok
     probe X        move the probe to x = X and flush -> @@ t <time.time() before the move>
@@ -139,6 +141,31 @@ def count_messages(demo, seconds: float) -> dict:
             "kinds": {k: n / seconds for k, n in kinds.most_common(12)}}  # fmt: skip
 
 
+EXTRA_KINDS = ("rings", "discs", "onering")
+
+
+def extra_shapes(scene, kind: str, k: int) -> None:
+    """K still shapes the size of our targets, 16 mm apart: "rings" K line nodes of 13
+    segments 1.5 px wide, "discs" K lit discs (our p_d), "onering" the K rings' segments
+    in one node."""
+    import numpy as np
+
+    a = np.linspace(0.0, 2 * np.pi, 14)
+    rings = []
+    for i in range(k):
+        cx, cy = -0.08 + 0.016 * (i % 10), -0.06 + 0.03 * (i // 10)
+        if kind == "discs":
+            scene.add_cylinder(f"/extra/{i}", radius=0.0025, height=0.0005,
+                               color=(230, 30, 30), position=(cx, cy, 0.001))  # fmt: skip
+            continue
+        pts = np.column_stack((cx + 0.0025 * np.cos(a), cy + 0.0025 * np.sin(a), 0 * a))
+        rings.append(np.stack((pts[:-1], pts[1:]), axis=1).astype(np.float32))
+    groups = [np.concatenate(rings)] if kind == "onering" and rings else rings
+    for i, segments in enumerate(groups):
+        scene.add_line_segments(f"/extra/{i}", segments, (60, 60, 60), thickness=1.5,
+                                thickness_units="screen")  # fmt: skip
+
+
 def serve_bare() -> tuple[object, str, Command]:
     """A bare viser page: one disc whose on_drag moves it to the pointer."""
     import viser
@@ -153,6 +180,9 @@ def serve_bare() -> tuple[object, str, Command]:
     disc = server.scene.add_cylinder(
         BARE_DISC, radius=DISC_RADIUS, height=0.0005, color=(30, 90, 255), position=(0, 0, 0.0015)
     )
+
+    kind, _, k = os.environ.get("BARE_EXTRA", "rings:0").partition(":")
+    extra_shapes(server.scene, kind, int(k))
 
     @disc.on_drag
     async def _(event) -> None:
@@ -221,13 +251,16 @@ def serve(kind: str) -> int:
 
 
 class Child:
-    """A server process (`serve`, started in `repo`) and its command line."""
+    """A server process (`serve`, started in `repo`; `extra`: a bare page's
+    `BARE_EXTRA`) and its command line."""
 
-    def __init__(self, kind: str, repo: Path) -> None:
+    def __init__(self, kind: str, repo: Path, extra: str | None = None) -> None:
         self.kind, self.repo = kind, repo
+        env = dict(os.environ, BARE_EXTRA=extra) if extra else None
         self.proc = subprocess.Popen(
             [sys.executable, str(Path(__file__).resolve()), kind],
             cwd=repo,
+            env=env,
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             text=True,

@@ -1,6 +1,7 @@
 """What our page costs the browser, against a bare viser page (prints numbers).
 
     python benchmarks/page_cost.py [--rounds 3] [--repo PATH ...] [--viewport 1280x800]
+                                   [--bare-extra rings|discs|onering:K ...]
 
 The same headless Chromium, the same viewport, the same run, one page at a
 time: (a) the demonstrator's page (a `DemoServer` started from the code of
@@ -23,6 +24,10 @@ For each page:
   probe's three.js object has moved (`__viserMutable.nodeRefFromName`).
   "Streaming": our page with the autopilot driving the tool, the bare page
   with its disc moved at 30 Hz.
+
+`--bare-extra KIND:K` adds a bare page with K still shapes besides its disc
+(`_page_servers.extra_shapes`: K rings of 13 segments, K lit discs, or the K
+rings in one node), to weigh what a shape and a node cost a frame.
 
 Then the ratio ours / bare of each (targets: <= 1.5 for the drag and the
 latency). Software WebGL on a shared 2-core machine: only the ratios of one
@@ -51,7 +56,7 @@ HERE = Path(__file__).resolve()
 sys.path.insert(0, str(HERE.parents[1]))
 
 from benchmarks._page_js import PROJECT, WATCH  # noqa: E402
-from benchmarks._page_servers import BARE_DISC, PROBE, Child  # noqa: E402
+from benchmarks._page_servers import BARE_DISC, EXTRA_KINDS, PROBE, Child  # noqa: E402
 
 PROBE_PERIOD = 0.15  # wall time between probe moves, s
 MEASURES = ("drag", "hover", "latency idle", "latency streaming")
@@ -174,6 +179,16 @@ def count(repos: list[Path], seconds: float = 5.0) -> None:
             print(f"  {n:6.1f}/s  {kind}")
 
 
+def bare_extra(spec: str) -> str:
+    """`--bare-extra KIND:K`, checked: KIND one of EXTRA_KINDS, K a whole number >= 1."""
+    kind, _, k = spec.partition(":")
+    if kind not in EXTRA_KINDS or not k.isdigit() or int(k) < 1:
+        raise argparse.ArgumentTypeError(
+            f"{spec!r}: want KIND:K with KIND one of {', '.join(EXTRA_KINDS)} and K >= 1"
+        )
+    return f"{kind}:{int(k)}"
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--rounds", type=int, default=3)
@@ -185,6 +200,14 @@ def main() -> int:
     ap.add_argument("--viewport", default="1280x800")
     ap.add_argument("--dpr", type=float, default=0.5, help="the page's ?fixedDpr=")
     ap.add_argument("--messages", action="store_true", help="count what a tab receives instead")
+    ap.add_argument(
+        "--bare-extra",
+        action="append",
+        type=bare_extra,
+        default=[],
+        metavar="KIND:K",
+        help="also a bare page with K still shapes (repeatable)",
+    )
     args = ap.parse_args()
     repos = [p.resolve() for p in (args.repo or [Path.cwd()])]
     if args.messages:
@@ -201,6 +224,8 @@ def main() -> int:
         for name, repo in zip(names, repos, strict=True):
             children[name] = Child("ours", repo)
         children["bare"] = Child("bare", HERE.parents[1])
+        for spec in args.bare_extra:
+            children[f"bare+{spec}"] = Child("bare", HERE.parents[1], spec)
         results = {name: [] for name in children}
         with tempfile.TemporaryDirectory(prefix="hg-page-cost-") as user_data, \
                 sync_playwright() as pw:  # fmt: skip
