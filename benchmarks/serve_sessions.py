@@ -79,20 +79,25 @@ def sessions_of(report: dict) -> dict[tuple[int, int], dict]:
     return {(w["worker"], s["tab"]): s for w in report["workers"] for s in w["sessions"]}
 
 
-def cpu_seconds(pid: int) -> float:
-    """CPU time (user + system) of a process and its children so far, s (to the
-    clock tick, from /proc; `ps` rounds to whole seconds)."""
+def cpu_by_process(pid: int) -> dict[int, float]:
+    """CPU time (user + system) so far of a process and of each of its children, s (to
+    the clock tick, from /proc; `ps` rounds to whole seconds)."""
     tick = os.sysconf("SC_CLK_TCK")
     kids = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout
-    total = 0.0
+    out = {}
     for p in [pid, *map(int, kids.split())]:
         try:
             with open(f"/proc/{p}/stat") as f:
                 fields = f.read().rsplit(")", 1)[1].split()
         except OSError:  # gone meanwhile
             continue
-        total += (int(fields[11]) + int(fields[12])) / tick  # utime, stime
-    return total
+        out[p] = (int(fields[11]) + int(fields[12])) / tick  # utime, stime
+    return out
+
+
+def cpu_seconds(pid: int) -> float:
+    """CPU time of a process and its children so far, s."""
+    return sum(cpu_by_process(pid).values())
 
 
 def run(workers: int, n: int, seconds: float, repo: str = ROOT, drag: bool = True) -> dict:
@@ -101,11 +106,11 @@ def run(workers: int, n: int, seconds: float, repo: str = ROOT, drag: bool = Tru
 
     def measure():
         time.sleep(n * STAGGER + DRAG_AFTER + 1.0)  # one second into the drags
-        marks["a"], marks["cpu_a"], marks["t_a"] = stats(url, 1), cpu_seconds(proc.pid), \
+        marks["a"], marks["cpu_a"], marks["t_a"] = stats(url, 1), cpu_by_process(proc.pid), \
             time.perf_counter()  # fmt: skip
         marks["client_a"], marks["mono_a"] = time.process_time(), time.monotonic()
         time.sleep(seconds)
-        marks["t_b"], marks["cpu_b"] = time.perf_counter(), cpu_seconds(proc.pid)
+        marks["t_b"], marks["cpu_b"] = time.perf_counter(), cpu_by_process(proc.pid)
         marks["mono_b"] = time.monotonic()
         marks["client_b"] = time.process_time()
         marks["b"] = stats(url, seconds)
@@ -134,7 +139,8 @@ def run(workers: int, n: int, seconds: float, repo: str = ROOT, drag: bool = Tru
     real_time = len(common) == n and not errors and min(rtf) >= 0.99 and stalls == 0
     held = sum(r >= HELD_REFRESHES for r in seen) if real_time and drag else 0
     ok = real_time and (not drag or held == n)
-    cpu = (marks["cpu_b"] - marks["cpu_a"]) / wall
+    each = {p: (t - marks["cpu_a"].get(p, 0.0)) / wall for p, t in marks["cpu_b"].items()}
+    cpu = sum(each.values())
     span = seconds + 1.5 + DRAG_AFTER + n * STAGGER
     return {
         "n": n,
@@ -144,6 +150,7 @@ def run(workers: int, n: int, seconds: float, repo: str = ROOT, drag: bool = Tru
         "lag_p99_max_ms": 1e3 * max(p99) if p99 else float("nan"),
         "stalls": stalls,
         "cpu": cpu,
+        "cpu_busiest": max(each.values(), default=float("nan")),  # one process's, of a core
         "refresh_min": min(seen) if seen else float("nan"),
         "refresh_mean": sum(seen) / len(seen) if seen else float("nan"),
         "fps_min": min(fps) if fps else float("nan"),  # /stats.json (older checkouts: nan)
@@ -166,7 +173,9 @@ def line(r: dict) -> str:
     held = f", {r['tabs_held']} of {r['n']} tabs held" if r["real_time"] else ""
     return (
         f"min RTF {r['rtf_min']:.4f}, stalls {r['stalls']}, max lag p99 "
-        f"{r['lag_p99_max_ms']:.1f} ms, server CPU {100 * r['cpu']:.0f} % of a core; "
+        f"{r['lag_p99_max_ms']:.1f} ms, server CPU {100 * r['cpu']:.0f} % of a core "
+        f"(its busiest process {100 * r['cpu_busiest']:.0f} %, the tabs' "
+        f"{100 * r['client_cpu']:.0f} %); "
         f"refreshes/s per tab {r['refresh_min']:.1f} (slowest), {r['refresh_mean']:.1f} (mean), "
         f"page fps {r['fps_min']:.0f} (slowest), "
         f"{1e3 * r['cpu_per_refresh']:.2f} ms server CPU per refresh; "
