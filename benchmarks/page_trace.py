@@ -124,7 +124,8 @@ def main() -> int:
                     page.close()
                     own, busy, frames = self_times(trace.get("traceEvents", trace))
                     t = total[name]
-                    t[0].update(own), t[1].update(busy)
+                    t[0].update(own)
+                    t[1].update(busy)
                     t[2], t[3] = t[2] + frames, t[3] + dt
                     print(f"round {r + 1} {name}: drag {dt * 1e3:.0f} ms, {frames} frames",
                           flush=True)  # fmt: skip
