@@ -150,7 +150,9 @@ def extra_shapes(scene, kind: str, k: int) -> None:
     in one node."""
     import numpy as np
 
-    a = np.linspace(0.0, 2 * np.pi, 14)
+    sys.path.insert(0, os.getcwd())  # started in the repo's folder
+    from app.web.draw.shapes import ring
+
     rings = []
     for i in range(k):
         cx, cy = -0.08 + 0.016 * (i % 10), -0.06 + 0.03 * (i // 10)
@@ -158,8 +160,7 @@ def extra_shapes(scene, kind: str, k: int) -> None:
             scene.add_cylinder(f"/extra/{i}", radius=0.0025, height=0.0005,
                                color=(230, 30, 30), position=(cx, cy, 0.001))  # fmt: skip
             continue
-        pts = np.column_stack((cx + 0.0025 * np.cos(a), cy + 0.0025 * np.sin(a), 0 * a))
-        rings.append(np.stack((pts[:-1], pts[1:]), axis=1).astype(np.float32))
+        rings.append(ring((cx, cy), 0.0025, 0.0, n=13).astype(np.float32))
     groups = [np.concatenate(rings)] if kind == "onering" and rings else rings
     for i, segments in enumerate(groups):
         scene.add_line_segments(f"/extra/{i}", segments, (60, 60, 60), thickness=1.5,
