@@ -28,6 +28,7 @@ from app.realtime.world_view import WorldView
 
 __all__ = [
     "ARROW_MAX",
+    "ARROW_WIDTH",
     "CAMERA_FOV",
     "CHORD_TOL",
     "FORCE_SCALE",
@@ -46,6 +47,7 @@ __all__ = [
     "ring",
     "ring_segments",
     "simplify",
+    "vertex_colors",
     "workspace_frame",
 ]
 
@@ -53,6 +55,9 @@ CAMERA_FOV = math.radians(30.0)  # vertical field of view, rad
 MIN_ASPECT = 0.8  # narrowest canvas (width / height) the initial view must fit
 FORCE_SCALE = 0.03  # arrow length per newton, m/N (the robot's 1 N: 3 cm)
 ARROW_MAX = 0.08  # longest arrow drawn (the hand's force is capped there), m
+ARROW_WIDTH = 4.0  # an arrow's lines on screen, px
+HEAD_LENGTH, HEAD_HALF_WIDTH = 0.007, 0.0035  # an arrow's head: back from the tip, aside, m
+HEAD_SHARE = 0.6  # most of an arrow's length its head may take
 CHORD_TOL = 5e-5  # farthest a drawn curve strays from the true one, m (~1/6 px)
 RING_SEGMENTS = (8, 48)  # fewest and most segments of a ring
 GRID_STEP = 0.05  # the grid's spacing, m
@@ -178,16 +183,45 @@ def simplify(xy: np.ndarray, tol: float = CHORD_TOL, passes: int = 8) -> np.ndar
 
 
 def arrow(start, vec, z: float) -> np.ndarray:
-    """A force arrow from `start` along `vec` (N): FORCE_SCALE m per N, at most ARROW_MAX."""
+    """A force arrow from `start` along `vec` (N), FORCE_SCALE m per N and at most
+    ARROW_MAX long, at height z, as three line segments (3, 2, 3): the shaft, then the
+    head's two strokes, each from HEAD_LENGTH back and HEAD_HALF_WIDTH aside to the tip
+    (scaled down on an arrow shorter than HEAD_LENGTH / HEAD_SHARE).
+
+    Lines, not viser's `add_arrows`: its lit, instanced cones and cylinders cost a
+    software-WebGL frame about as much as the rest of the moving parts
+    (docs/benchmarks.md)."""
+    x0, y0 = start
     n = math.hypot(*vec)
     k = FORCE_SCALE if n * FORCE_SCALE <= ARROW_MAX else ARROW_MAX / n
+    dx, dy = k * vec[0], k * vec[1]
+    x1, y1 = x0 + dx, y0 + dy
+    shrink = min(1.0, HEAD_SHARE * k * n / HEAD_LENGTH) / (k * n)  # per metre of shaft
+    bx, by = x1 - HEAD_LENGTH * shrink * dx, y1 - HEAD_LENGTH * shrink * dy
+    sx, sy = -HEAD_HALF_WIDTH * shrink * dy, HEAD_HALF_WIDTH * shrink * dx
     return np.array(
-        [[[start[0], start[1], z], [start[0] + k * vec[0], start[1] + k * vec[1], z]]],
+        [
+            [[x0, y0, z], [x1, y1, z]],
+            [[bx + sx, by + sy, z], [x1, y1, z]],
+            [[bx - sx, by - sy, z], [x1, y1, z]],
+        ],
         dtype=np.float32,
     )
 
 
 NONE = np.zeros((1, 2, 3), np.float32)  # a line node's points before its first draw
+
+
+def vertex_colors(rgb) -> np.ndarray:
+    """sRGB colours (uint8, shape (..., 3)) as viser 1.1.1's line segments need their
+    per-point colours to show them: its client takes those as linear RGB (a node's one
+    colour as sRGB), so sRGB values sent as they are show paler. A node that will get
+    per-point colours must also be made with them: the client compiles its material for
+    the kind of colour it was made with, and a node made with one colour shows per-point
+    colours as light grey (docs/benchmarks.md, "A note for viser")."""
+    c = np.asarray(rgb, float) / 255.0
+    linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return np.round(255.0 * linear).astype(np.uint8)
 
 
 def add_lines(sc: viser.SceneApi, name: str, points, color, width: float, **kw):

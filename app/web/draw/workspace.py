@@ -42,6 +42,7 @@ from app.web.draw.compare_overlay import COMPARE_COLORS, CompareOverlay
 from app.web.draw.sending import FRAME_SLACK, Every, Sent
 from app.web.draw.shapes import (
     ARROW_MAX,
+    ARROW_WIDTH,
     CAMERA_FOV,
     FORCE_SCALE,
     GRID_STEP,
@@ -59,6 +60,7 @@ from app.web.draw.shapes import (
     polyline,
     ring,
     simplify,
+    vertex_colors,
     workspace_frame,
 )
 from app.web.draw.trail import FadingTrail
@@ -83,7 +85,7 @@ TRAIL_OLD = (215, 225, 255)  # the colour the trail fades to
 POINTER_ARM = 0.002  # half-length of the pointer cross's bars, m
 HAND_RADIUS = 0.0015  # the hand ring, m
 # Heights above the floor plane, m: the tool, proxy, hand and pointer ride above the
-# force arrows (their heads reach ~7 mm up), so a push along the arm never hides them.
+# force arrows, so a push along the arm never hides them.
 Z_TOOL, Z_PROXY, Z_LINES, Z_HAND, Z_POINTER = 0.008, 0.0085, 0.0088, 0.009, 0.0092
 
 
@@ -121,7 +123,8 @@ class Workspace:
 
     def _add_moving_parts(self, sc: viser.SceneApi) -> None:
         """The trail, p_d, the proxy, the links, the tool, the hand, pointer and arm."""
-        self.n_trail = add_lines(sc, "/ws/trail", NONE, BLUE, 3.0)
+        trail_colors = vertex_colors(np.broadcast_to(BLUE, NONE.shape))  # per point: it fades
+        self.n_trail = add_lines(sc, "/ws/trail", NONE, trail_colors, 3.0)
         self.n_pd = sc.add_cylinder(
             "/ws/p_d", radius=0.0025, height=0.0005, color=RED, position=(0, 0, 0.001)
         )
@@ -140,15 +143,16 @@ class Workspace:
         self.n_pointer = add_lines(sc, "/ws/pointer", cross, BLACK, 3.0, visible=False)
         # The arm's line (pointer -> hand) and the grip's (hand -> tool): one node.
         arm_colors = np.array([[DARK, DARK], [GREY, GREY]], np.uint8)
-        self.n_arm = add_lines(sc, "/ws/arm", np.zeros((2, 2, 3), np.float32), arm_colors, 1.0,
+        self.n_arm = add_lines(sc, "/ws/arm", np.zeros((2, 2, 3), np.float32),
+                               vertex_colors(arm_colors), 1.0,
                                visible=False)  # fmt: skip
         self.n_e_gain = sc.add_label("/ws/e_gain", "", anchor="top-left", visible=False)
 
     def _add_forces_and_labels(self, sc: viser.SceneApi) -> None:
         """The force arrows, the saturation and countdown labels, the drag pads."""
-        style = {"shaft_radius": 0.0012, "head_radius": 0.0035, "head_length": 0.007}
         # f and h: one node of up to two arrows (one draw and one message, not two).
-        self.n_forces = sc.add_arrows("/ws/forces", np.zeros((1, 2, 3)) + 1e-4, ORANGE, **style)
+        force_colors = vertex_colors(np.broadcast_to(ORANGE, NONE.shape))  # per point
+        self.n_forces = add_lines(sc, "/ws/forces", NONE, force_colors, ARROW_WIDTH)
         # Above the tool, moving with it (a child node: no message of its own).
         self.n_sat = sc.add_label("/ws/tool/saturated", "|f| = F (saturated)",
                                   position=(0.0, 0.01, 0.004 - Z_TOOL), anchor="bottom-center",
@@ -206,7 +210,6 @@ class Workspace:
         half = math.ceil(2 * extent / GRID_STEP) * GRID_STEP
         lines = grid(half)
         self.grid.points = lines
-        self.grid.colors = np.broadcast_to(np.array(GRID_GREY, np.uint8), lines.shape)
         step = GRID_STEP
         self.grid.position = (round(cx / step) * step, round(cy / step) * step, -0.002)
         self.n_countdown.position = (cx, cy + extent - 0.015, 0.01)
@@ -302,14 +305,15 @@ class Workspace:
         arrows, colors = [], []
         if forces and math.hypot(s.fx, s.fy) * FORCE_SCALE > ARROW_MIN:
             arrows.append(arrow(s.p, s.f, 0.003))
-            colors.append(RED if s.saturated else ORANGE)
+            colors += [RED if s.saturated else ORANGE] * 6  # two ends of three segments
         if forces and math.hypot(s.hx, s.hy) * FORCE_SCALE > ARROW_MIN:
             arrows.append(arrow(s.p, s.h, 0.0032))
-            colors.append(GREEN)
+            colors += [GREEN] * 6
         self.sent.exact(self.n_forces, "visible", bool(arrows))
         if arrows:
             self.sent.set(self.n_forces, "points", np.concatenate(arrows))
-            self.sent.set(self.n_forces, "colors", np.array(colors, np.uint8), tol=0.0)
+            rgb = vertex_colors(np.array(colors, np.uint8).reshape(-1, 2, 3))
+            self.sent.set(self.n_forces, "colors", rgb, tol=0.0)
         self.sent.exact(self.n_sat, "visible", bool(s.saturated) and forces)
 
     def _draw_hand(self, s, hs, cap: float, forces: bool) -> None:
@@ -342,7 +346,7 @@ class Workspace:
         self.sent.exact(self.n_trail, "visible", bool(drawn))
         if drawn:
             self.sent.set(self.n_trail, "points", drawn[0])
-            self.sent.set(self.n_trail, "colors", drawn[1], tol=0.0)
+            self.sent.set(self.n_trail, "colors", vertex_colors(drawn[1]), tol=0.0)
 
     def draw_compare(self, c, wall: float = 0.0) -> bool:
         """The paths of a comparison (app/web/draw/compare_overlay.py); True if redrawn."""

@@ -8,7 +8,20 @@ import math
 import numpy as np
 import pytest
 
-from app.web.draw.shapes import CHORD_TOL, GRID_STEP, grid, ring, ring_segments, simplify
+from app.web.draw.shapes import (
+    ARROW_MAX,
+    CHORD_TOL,
+    FORCE_SCALE,
+    GRID_STEP,
+    HEAD_HALF_WIDTH,
+    HEAD_LENGTH,
+    HEAD_SHARE,
+    arrow,
+    grid,
+    ring,
+    ring_segments,
+    simplify,
+)
 from app.web.draw.trail import CHUNK_S, FadingTrail
 
 
@@ -34,6 +47,25 @@ def test_the_grid_is_few_long_lines_every_grid_step_across_the_square():
     assert np.allclose(vert[:, :, 1], [-half, half])  # each across the whole square
     assert np.allclose(horiz[:, :, [1, 0]], vert[:, :, [0, 1]])  # the same, turned
     assert np.allclose(seg[:, :, 2], 0.0)
+
+
+@pytest.mark.parametrize("force", [(1.0, 0.5), (-0.1, 0.08), (0.0, -5.0)])
+def test_an_arrow_is_a_shaft_to_the_scaled_force_and_a_head_of_two_strokes_at_its_tip(force):
+    start = (0.02, -0.01)
+    seg = arrow(start, force, 0.003).astype(float)
+    assert seg.shape == (3, 2, 3) and np.allclose(seg[:, :, 2], 0.003)
+    n = math.hypot(*force)
+    length = min(FORCE_SCALE * n, ARROW_MAX)
+    tip = np.add(start, np.multiply(force, length / n))
+    assert np.allclose(seg[0, 0, :2], start) and np.allclose(seg[0, 1, :2], tip, atol=1e-7)
+    assert np.allclose(seg[1:, 1, :2], tip, atol=1e-7)  # both strokes end at the tip
+    unit = np.divide(force, n)
+    back = [np.dot(tip - s[0, :2], unit) for s in seg[1:]]
+    aside = [unit[0] * (s[0, 1] - tip[1]) - unit[1] * (s[0, 0] - tip[0]) for s in seg[1:]]
+    head = min(HEAD_LENGTH, HEAD_SHARE * length)
+    assert np.allclose(back, head, atol=1e-7)  # as far back as the head is long
+    half = head / HEAD_LENGTH * HEAD_HALF_WIDTH
+    assert np.allclose(aside, [half, -half], atol=1e-7)  # one stroke to each side
 
 
 def _distance_to_path(q: np.ndarray, path: np.ndarray) -> np.ndarray:

@@ -1,0 +1,98 @@
+"""The workspace's colours in the browser's own pixels: the fading trail (per-point
+colours) and the force arrows show the colours the server sends.
+
+viser 1.1.1 shows per-point line colours paler than sent, and as light grey on a node
+made with one colour (app/web/draw/shapes.py `vertex_colors`); the trail was light
+grey until this was caught. Screenshots of real headless Chromium, sampled where the
+page's own three.js nodes put the lines.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import time
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from tests.support.browser import node_xy, open_tab, wait_for, world_xy
+
+pytestmark = pytest.mark.browser
+
+# Screen x, y of both ends of segment k of a line node, and the node's segment count.
+SEGMENT_XY = """([name, k]) => {
+  const m = window.__viserMutable;
+  let line = null;
+  m.nodeRefFromName[name].traverse((c) => {
+    if (c.geometry && c.geometry.attributes.instanceStart) line = c;
+  });
+  const r = m.canvas.getBoundingClientRect();
+  const out = [];
+  const g = line.geometry.attributes;
+  for (const end of [g.instanceStart, g.instanceEnd]) {
+    const v = m.camera.position.clone().set(end.getX(k), end.getY(k), end.getZ(k));
+    line.localToWorld(v).project(m.camera);
+    out.push(r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height);
+  }
+  return [...out, g.instanceStart.count];
+}"""
+
+
+def _to_segment(q, seg) -> float:
+    """Distance (px) from point q to the segment (x0, y0, x1, y1, ...)."""
+    a, b, q = np.array(seg[:2]), np.array(seg[2:4]), np.asarray(q)
+    u = np.clip(np.dot(q - a, b - a) / max(np.dot(b - a, b - a), 1e-9), 0.0, 1.0)
+    return float(np.linalg.norm(q - a - u * (b - a)))
+
+
+def _most(shot: np.ndarray, xy, score) -> float:
+    """The highest `score(r, g, b)` within 3 px of xy (a line is a few px wide)."""
+    x, y = round(xy[0]), round(xy[1])
+    patch = shot[y - 3 : y + 4, x - 3 : x + 4].astype(float)
+    return float(np.max(score(patch[..., 0], patch[..., 1], patch[..., 2])))
+
+
+def test_the_trail_and_the_force_arrows_show_their_colours(browser, demo):
+    page, tab = open_tab(browser, demo)
+    x0, y0 = node_xy(page, "/ws/tool/grab")
+    s0 = tab.session.snapshot().sample
+    corner = world_xy(page, s0.px + 0.03, s0.py)
+    end = world_xy(page, s0.px + 0.03, s0.py + 0.03)
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    for (xa, ya), (xb, yb) in (((x0, y0), corner), (corner, end)):  # an L, then held
+        for i in range(1, 16):
+            page.mouse.move(xa + i / 15 * (xb - xa), ya + i / 15 * (yb - ya))
+            time.sleep(0.03)
+
+    def pulled():
+        s = tab.session.snapshot().sample
+        return math.hypot(s.fx, s.fy) > 0.2 and math.hypot(s.hx, s.hy) > 0.2
+
+    wait_for(pulled, 10, "the robot's and the hand's forces")
+    wait_for(lambda: tab.page.workspace.n_trail.visible and tab.page.workspace.n_forces.visible, 10,
+             "the trail and the arrows drawn")  # fmt: skip
+    time.sleep(0.3)  # (the page's next frames)
+    n = page.evaluate(SEGMENT_XY, ["/ws/trail", 0])[4]
+    trail = [page.evaluate(SEGMENT_XY, ["/ws/trail", k]) for k in range(n)]
+    # The arrows' shafts: f's is segment 0 of the node, h's segment 3 (after f's head).
+    f, h = (page.evaluate(SEGMENT_XY, ["/ws/forces", k]) for k in (0, 3))
+    tool = node_xy(page, "/ws/tool")
+    shot = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"))
+    page.mouse.up()
+
+    # The trail's segments clear of the tool and the arrows' shafts: blue (fading to light
+    # blue), not the light grey of viser's per-point colours on a one-colour node.
+    mids = [((s[0] + s[2]) / 2, (s[1] + s[3]) / 2) for s in trail]
+    clear = [
+        q for q in mids if math.dist(q, tool) > 20 and min(_to_segment(q, f), _to_segment(q, h)) > 8
+    ]
+    assert clear, f"no segment of the trail clear of the tool and the arrows ({n} segments)"
+    blue = max(_most(shot, q, lambda r, g, b: b - r) for q in clear)
+    assert blue > 50, f"the trail is not blue: b - r at most {blue:.0f}"  # ~90; grey: ~20
+    f_mid, h_mid = ((f[0] + f[2]) / 2, (f[1] + f[3]) / 2), ((h[0] + h[2]) / 2, (h[1] + h[3]) / 2)
+    # f orange or red, h green.
+    assert _most(shot, f_mid, lambda r, g, b: np.minimum(r - g, r - b)) > 80
+    assert _most(shot, h_mid, lambda r, g, b: np.minimum(g - r, g - b)) > 60
