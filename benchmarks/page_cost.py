@@ -31,7 +31,12 @@ rings in one node), to weigh what a shape and a node cost a frame.
 
 Then the ratio ours / bare of each (targets: <= 1.5 for the drag and the
 latency). Software WebGL on a shared 2-core machine: only the ratios of one
-run mean much.
+run mean much. The drag also counts the page's animation frames (a
+requestAnimationFrame loop): a drag's time is its frames a move times its
+milliseconds a frame, and the two are printed apart, because a move waits
+for whole frames of the browser's 60 Hz clock (docs/benchmarks.md).
+`--browser-arg FLAG` adds a Chromium flag to both, e.g.
+`--browser-arg=--disable-frame-rate-limit --browser-arg=--disable-gpu-vsync`.
 
     python benchmarks/page_cost.py --messages [--repo PATH ...]
 
@@ -60,6 +65,12 @@ from benchmarks._page_servers import BARE_DISC, EXTRA_KINDS, PROBE, Child  # noq
 
 PROBE_PERIOD = 0.15  # wall time between probe moves, s
 MEASURES = ("drag", "hover", "latency idle", "latency streaming")
+# The page's animation frames, counted by a requestAnimationFrame loop (`FRAMES`).
+FRAMES = """() => {
+  window.__frames = 0;
+  const tick = () => { window.__frames += 1; requestAnimationFrame(tick); };
+  requestAnimationFrame(tick);
+}"""
 
 # --------------------------------------------------------------------- the browser side
 
@@ -85,19 +96,22 @@ def open_page(ctx, child: Child, grabs: list[str], dpr: float):
     return page, grab
 
 
-def moves(page, start, n: int, step: float, drag: bool) -> float:
-    """Wall time (s) of n pointer moves from `start`, `step` px apart in x."""
+def moves(page, start, n: int, step: float, drag: bool) -> tuple[float, int]:
+    """Wall time (s) of n pointer moves from `start`, `step` px apart in x, and the
+    page's animation frames in that time (`FRAMES` must be running)."""
     x0, y0 = start
     page.mouse.move(x0, y0)
     if drag:
         page.mouse.down()
+    f0 = page.evaluate("() => window.__frames")
     t0 = time.perf_counter()
     for i in range(1, n + 1):
         page.mouse.move(x0 + i * step, y0 + 0.3 * i)
     dt = time.perf_counter() - t0
+    frames = page.evaluate("() => window.__frames") - f0
     if drag:
         page.mouse.up()
-    return dt
+    return dt, frames
 
 
 def latency(page, child: Child, n: int, base: float) -> float:
@@ -127,10 +141,12 @@ def measure(ctx, child: Child, args, r: int) -> dict[str, float]:
         out = {}
         xy = page.evaluate(PROJECT, grab)
         step = 2.0 if r % 2 == 0 else -2.0
-        out["hover"] = moves(page, (xy[0] + 25, xy[1] + 25), args.moves, step, drag=False)
+        page.evaluate(FRAMES)
+        out["hover"] = moves(page, (xy[0] + 25, xy[1] + 25), args.moves, step, drag=False)[0]
         time.sleep(0.5)
         xy = page.evaluate(PROJECT, grab)
-        out["drag"] = moves(page, xy, args.moves, step, drag=True)
+        out["drag"], frames = moves(page, xy, args.moves, step, drag=True)
+        out["drag frames"] = float(frames)
         after = page.evaluate(PROJECT, grab)
         if math.dist(xy, after) < 5:
             print(f"  ({child.kind}: the drag did not move {grab})")
@@ -145,7 +161,7 @@ def measure(ctx, child: Child, args, r: int) -> dict[str, float]:
         page.close()
 
 
-def report(results: dict[str, list[dict[str, float]]]) -> None:
+def report(results: dict[str, list[dict[str, float]]], moves: int) -> None:
     med = {k: {m: statistics.median(d[m] for d in v) for m in MEASURES} for k, v in results.items()}
     bare = med["bare"]
     n = len(results["bare"])
@@ -158,6 +174,13 @@ def report(results: dict[str, list[dict[str, float]]]) -> None:
             ratios = "".join(f"{m[k] / bare[k]:18.2f}x" for k in MEASURES)
             print(f"  {'ratio ' + name + ' / bare':28s}{ratios}")
     print("  target: <= 1.5x for drag and latency")
+    print("  the drag's animation frames (medians): frames, per move, ms a frame (ratio / bare)")
+    per_frame = {}
+    for name, v in results.items():
+        frames = statistics.median(d["drag frames"] for d in v)
+        per_frame[name] = statistics.median(d["drag"] / max(d["drag frames"], 1) for d in v)
+        print(f"  {name:28s}{frames:8.0f}{frames / moves:10.2f}{1e3 * per_frame[name]:10.1f} ms"
+              f"  ({per_frame[name] / per_frame['bare']:.2f}x)")  # fmt: skip
     for name, v in results.items():
         each = "  ".join(f"{k} " + "/".join(f"{d[k] * 1e3:.0f}" for d in v) for k in MEASURES)
         print(f"  rounds, {name}: {each}")
@@ -189,6 +212,15 @@ def bare_extra(spec: str) -> str:
     return f"{kind}:{int(k)}"
 
 
+def browser_flag(flag: str) -> str:
+    """`--browser-arg FLAG`, checked: a Chromium switch, `--name` or `--name=value`."""
+    if not flag.startswith("--") or len(flag) < 3 or " " in flag:
+        raise argparse.ArgumentTypeError(
+            f"{flag!r}: want a Chromium flag such as --disable-gpu-vsync"
+        )
+    return flag
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--rounds", type=int, default=3)
@@ -200,6 +232,14 @@ def main() -> int:
     ap.add_argument("--viewport", default="1280x800")
     ap.add_argument("--dpr", type=float, default=0.5, help="the page's ?fixedDpr=")
     ap.add_argument("--messages", action="store_true", help="count what a tab receives instead")
+    ap.add_argument(
+        "--browser-arg",
+        action="append",
+        type=browser_flag,
+        default=[],
+        metavar="FLAG",
+        help="one more Chromium flag (repeatable), e.g. --browser-arg=--disable-frame-rate-limit",
+    )
     ap.add_argument(
         "--bare-extra",
         action="append",
@@ -230,7 +270,8 @@ def main() -> int:
         with tempfile.TemporaryDirectory(prefix="hg-page-cost-") as user_data, \
                 sync_playwright() as pw:  # fmt: skip
             ctx = pw.chromium.launch_persistent_context(
-                user_data, executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True,
+                user_data, executable_path=CHROMIUM, args=CHROMIUM_ARGS + args.browser_arg,
+                headless=True,
                 viewport={"width": w, "height": h},
             )  # fmt: skip
             for r in range(args.rounds):
@@ -241,7 +282,7 @@ def main() -> int:
                     print(f"round {r + 1} {name}: " + ", ".join(
                         f"{k} {d[k] * 1e3:.0f} ms" for k in MEASURES), flush=True)  # fmt: skip
             ctx.close()
-        report(results)
+        report(results, args.moves)
     finally:
         for c in children.values():
             c.close()
