@@ -175,12 +175,15 @@ def report(results: dict[str, list[dict[str, float]]], moves: int) -> None:
             print(f"  {'ratio ' + name + ' / bare':28s}{ratios}")
     print("  target: <= 1.5x for drag and latency")
     print("  the drag's animation frames (medians): frames, per move, ms a frame (ratio / bare)")
-    per_frame = {}
-    for name, v in results.items():
-        frames = statistics.median(d["drag frames"] for d in v)
-        per_frame[name] = statistics.median(d["drag"] / max(d["drag frames"], 1) for d in v)
-        print(f"  {name:28s}{frames:8.0f}{frames / moves:10.2f}{1e3 * per_frame[name]:10.1f} ms"
-              f"  ({per_frame[name] / per_frame['bare']:.2f}x)")  # fmt: skip
+    frames = {k: statistics.median(d["drag frames"] for d in v) for k, v in results.items()}
+    per_frame = {
+        k: statistics.median(d["drag"] / max(d["drag frames"], 1) for d in v)
+        for k, v in results.items()
+    }
+    for name in results:
+        ratio = per_frame[name] / per_frame["bare"]
+        print(f"  {name:28s}{frames[name]:8.0f}{frames[name] / moves:10.2f}"
+              f"{1e3 * per_frame[name]:10.1f} ms  ({ratio:.2f}x)")  # fmt: skip
     for name, v in results.items():
         each = "  ".join(f"{k} " + "/".join(f"{d[k] * 1e3:.0f}" for d in v) for k in MEASURES)
         print(f"  rounds, {name}: {each}")
