@@ -81,6 +81,8 @@ TRAIL_STILL = 2e-4  # a trail spanning less than this is not drawn, m
 BLUE, RED, ORANGE, GREEN = (30, 90, 255), (230, 30, 30), (255, 140, 0), (20, 160, 60)
 GREY, PURPLE, DARK, BLACK = (120, 120, 120), (150, 60, 200), (60, 60, 60), (0, 0, 0)
 GRID_GREY = (200, 200, 200)
+# An arrow's per-point colours as viser needs them (its three segments' two ends each).
+ARROW_COLORS = {c: vertex_colors(np.broadcast_to(c, (3, 2, 3))) for c in (RED, ORANGE, GREEN)}
 TRAIL_OLD = (215, 225, 255)  # the colour the trail fades to
 POINTER_ARM = 0.002  # half-length of the pointer cross's bars, m
 HAND_RADIUS = 0.0015  # the hand ring, m
@@ -305,15 +307,14 @@ class Workspace:
         arrows, colors = [], []
         if forces and math.hypot(s.fx, s.fy) * FORCE_SCALE > ARROW_MIN:
             arrows.append(arrow(s.p, s.f, 0.003))
-            colors += [RED if s.saturated else ORANGE] * 6  # two ends of three segments
+            colors.append(ARROW_COLORS[RED if s.saturated else ORANGE])
         if forces and math.hypot(s.hx, s.hy) * FORCE_SCALE > ARROW_MIN:
             arrows.append(arrow(s.p, s.h, 0.0032))
-            colors += [GREEN] * 6
+            colors.append(ARROW_COLORS[GREEN])
         self.sent.exact(self.n_forces, "visible", bool(arrows))
         if arrows:
             self.sent.set(self.n_forces, "points", np.concatenate(arrows))
-            rgb = vertex_colors(np.array(colors, np.uint8).reshape(-1, 2, 3))
-            self.sent.set(self.n_forces, "colors", rgb, tol=0.0)
+            self.sent.set(self.n_forces, "colors", np.concatenate(colors), tol=0.0)
         self.sent.exact(self.n_sat, "visible", bool(s.saturated) and forces)
 
     def _draw_hand(self, s, hs, cap: float, forces: bool) -> None:
