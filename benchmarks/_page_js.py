@@ -38,3 +38,19 @@ READY = """(names) => {
   for (const n of names) if (m.nodeRefFromName[n] === undefined) return false;
   return getComputedStyle(m.canvas).opacity === '1';
 }"""
+# Stop drawing the named nodes and their children (every frame: viser makes new
+# materials as nodes change) but keep them in the scene: they still take messages,
+# drags and hits, so what is saved is their drawing alone.
+HIDE_DRAWING = """(names) => {
+  const m = window.__viserMutable;
+  const hide = () => {
+    for (const [name, o] of Object.entries(m.nodeRefFromName)) {
+      if (!o || !names.some((n) => name === n || name.startsWith(n + '/'))) continue;
+      o.traverse((c) => {
+        if (c.material) [].concat(c.material).forEach((x) => { x.visible = false; });
+      });
+    }
+    requestAnimationFrame(hide);
+  };
+  hide();
+}"""

@@ -35,7 +35,9 @@ run mean much. The drag also counts the page's animation frames (a
 requestAnimationFrame loop): a drag's time is its frames a move times its
 milliseconds a frame, and the two are printed apart, because a move waits
 for whole frames of the browser's 60 Hz clock (docs/benchmarks.md).
-`--browser-arg FLAG` adds a Chromium flag to both, e.g.
+`--hide NODES` adds our page (the first `--repo`) with those nodes
+(`/ws/grid+/ws/targets`) not drawn, though still in the scene: what their
+drawing costs. `--browser-arg FLAG` adds a Chromium flag to both, e.g.
 `--browser-arg=--disable-frame-rate-limit --browser-arg=--disable-gpu-vsync`.
 
     python benchmarks/page_cost.py --messages [--repo PATH ...]
@@ -60,7 +62,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve()
 sys.path.insert(0, str(HERE.parents[1]))
 
-from benchmarks._page_js import PROJECT, WATCH  # noqa: E402
+from benchmarks._page_js import HIDE_DRAWING, PROJECT, WATCH  # noqa: E402
 from benchmarks._page_servers import BARE_DISC, EXTRA_KINDS, PROBE, Child  # noqa: E402
 
 PROBE_PERIOD = 0.15  # wall time between probe moves, s
@@ -135,9 +137,12 @@ def latency(page, child: Child, n: int, base: float) -> float:
     return statistics.median(lat) if lat else math.nan
 
 
-def measure(ctx, child: Child, args, r: int) -> dict[str, float]:
+def measure(ctx, child: Child, args, r: int, hide: list[str] | None = None) -> dict[str, float]:
     page, grab = open_page(ctx, child, OUR_PADS if child.kind == "ours" else [BARE_DISC], args.dpr)
     try:
+        if hide:
+            page.evaluate(HIDE_DRAWING, hide)
+            time.sleep(0.3)
         out = {}
         xy = page.evaluate(PROJECT, grab)
         step = 2.0 if r % 2 == 0 else -2.0
@@ -215,6 +220,16 @@ def bare_extra(spec: str) -> str:
     return f"{kind}:{int(k)}"
 
 
+def hidden_nodes(spec: str) -> str:
+    """`--hide NODES`, checked: scene node names, each starting with "/", joined by "+"."""
+    names = spec.split("+")
+    if not all(n.startswith("/") and len(n) > 1 and " " not in n for n in names):
+        raise argparse.ArgumentTypeError(
+            f"{spec!r}: want node names joined by '+', e.g. /ws/grid+/ws/targets"
+        )
+    return spec
+
+
 def browser_flag(flag: str) -> str:
     """`--browser-arg FLAG`, checked: a Chromium switch, `--name` or `--name=value`."""
     if not flag.startswith("--") or len(flag) < 3 or " " in flag:
@@ -235,6 +250,14 @@ def main() -> int:
     ap.add_argument("--viewport", default="1280x800")
     ap.add_argument("--dpr", type=float, default=0.5, help="the page's ?fixedDpr=")
     ap.add_argument("--messages", action="store_true", help="count what a tab receives instead")
+    ap.add_argument(
+        "--hide",
+        action="append",
+        type=hidden_nodes,
+        default=[],
+        metavar="NODES",
+        help="also our page (the first --repo) with these nodes not drawn (repeatable)",
+    )
     ap.add_argument(
         "--browser-arg",
         action="append",
@@ -266,6 +289,8 @@ def main() -> int:
     try:
         for name, repo in zip(names, repos, strict=True):
             children[name] = Child("ours", repo)
+        for spec in args.hide:
+            children[f"{names[0]} -{spec}"] = children[names[0]]
         children["bare"] = Child("bare", HERE.parents[1])
         for spec in args.bare_extra:
             children[f"bare+{spec}"] = Child("bare", HERE.parents[1], spec)
@@ -280,14 +305,15 @@ def main() -> int:
             for r in range(args.rounds):
                 order = list(children) if r % 2 == 0 else list(children)[::-1]
                 for name in order:
-                    results[name].append(measure(ctx, children[name], args, r))
+                    hide = name.split(" -", 1)[1].split("+") if " -" in name else None
+                    results[name].append(measure(ctx, children[name], args, r, hide))
                     d = results[name][-1]
                     print(f"round {r + 1} {name}: " + ", ".join(
                         f"{k} {d[k] * 1e3:.0f} ms" for k in MEASURES), flush=True)  # fmt: skip
             ctx.close()
         report(results, args.moves)
     finally:
-        for c in children.values():
+        for c in {id(c): c for c in children.values()}.values():  # (--hide shares one)
             c.close()
     return 0
 
