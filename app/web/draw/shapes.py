@@ -188,9 +188,8 @@ def arrow(start, vec, z: float) -> np.ndarray:
     head's two strokes, each from HEAD_LENGTH back and HEAD_HALF_WIDTH aside to the tip
     (scaled down on an arrow shorter than HEAD_LENGTH / HEAD_SHARE).
 
-    Lines, not viser's `add_arrows`: its lit, instanced cones and cylinders cost a
-    software-WebGL frame about as much as the rest of the moving parts
-    (docs/benchmarks.md)."""
+    Lines, not viser's `add_arrows`: its lit, instanced cylinders and cones cost a
+    software-WebGL frame 1-2 ms more (docs/benchmarks.md)."""
     x0, y0 = start
     n = math.hypot(*vec)
     k = FORCE_SCALE if n * FORCE_SCALE <= ARROW_MAX else ARROW_MAX / n
