@@ -17,26 +17,33 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from app.web.draw.workspace import GREEN, ORANGE, RED
 from tests.support.browser import node_xy, open_tab, wait_for, world_xy
 
 pytestmark = pytest.mark.browser
 
-# Screen x, y of both ends of segment k of a line node, and the node's segment count.
-SEGMENT_XY = """([name, k]) => {
+ALONG = (0.3, 0.5, 0.7, 0.85)  # where along an arrow's shaft its colour is sampled
+
+# Screen x, y of both ends of each segment of a line node: [[x0, y0, x1, y1], ...].
+SEGMENTS_XY = """(name) => {
   const m = window.__viserMutable;
   let line = null;
   m.nodeRefFromName[name].traverse((c) => {
     if (c.geometry && c.geometry.attributes.instanceStart) line = c;
   });
   const r = m.canvas.getBoundingClientRect();
-  const out = [];
   const g = line.geometry.attributes;
-  for (const end of [g.instanceStart, g.instanceEnd]) {
-    const v = m.camera.position.clone().set(end.getX(k), end.getY(k), end.getZ(k));
-    line.localToWorld(v).project(m.camera);
-    out.push(r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height);
+  const out = [];
+  for (let k = 0; k < g.instanceStart.count; k++) {
+    const seg = [];
+    for (const end of [g.instanceStart, g.instanceEnd]) {
+      const v = m.camera.position.clone().set(end.getX(k), end.getY(k), end.getZ(k));
+      line.localToWorld(v).project(m.camera);
+      seg.push(r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height);
+    }
+    out.push(seg);
   }
-  return [...out, g.instanceStart.count];
+  return out;
 }"""
 
 
@@ -52,6 +59,13 @@ def _most(shot: np.ndarray, xy, score) -> float:
     x, y = round(xy[0]), round(xy[1])
     patch = shot[y - 3 : y + 4, x - 3 : x + 4].astype(float)
     return float(np.max(score(patch[..., 0], patch[..., 1], patch[..., 2])))
+
+
+def _nearest(shot: np.ndarray, xy, rgb) -> float:
+    """The smallest distance (RGB, 0-255) to `rgb` of a pixel within 3 px of xy."""
+    x, y = round(xy[0]), round(xy[1])
+    patch = shot[y - 3 : y + 4, x - 3 : x + 4].astype(float)
+    return float(np.min(np.linalg.norm(patch - np.asarray(rgb, float), axis=-1)))
 
 
 def test_the_trail_and_the_force_arrows_show_their_colours(browser, demo):
@@ -74,11 +88,11 @@ def test_the_trail_and_the_force_arrows_show_their_colours(browser, demo):
     wait_for(pulled, 10, "the robot's and the hand's forces")
     wait_for(lambda: tab.page.workspace.n_trail.visible and tab.page.workspace.n_forces.visible, 10,
              "the trail and the arrows drawn")  # fmt: skip
-    time.sleep(0.3)  # (the page's next frames)
-    n = page.evaluate(SEGMENT_XY, ["/ws/trail", 0])[4]
-    trail = [page.evaluate(SEGMENT_XY, ["/ws/trail", k]) for k in range(n)]
+    # At once (the trail fades in TRAIL_SECONDS): where the page draws it and the arrows.
+    trail = page.evaluate(SEGMENTS_XY, "/ws/trail")
     # The arrows' shafts: f's is segment 0 of the node, h's segment 3 (after f's head).
-    f, h = (page.evaluate(SEGMENT_XY, ["/ws/forces", k]) for k in (0, 3))
+    forces = page.evaluate(SEGMENTS_XY, "/ws/forces")
+    f, h = forces[0], forces[3]
     tool = node_xy(page, "/ws/tool")
     shot = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"))
     page.mouse.up()
@@ -89,10 +103,16 @@ def test_the_trail_and_the_force_arrows_show_their_colours(browser, demo):
     clear = [
         q for q in mids if math.dist(q, tool) > 20 and min(_to_segment(q, f), _to_segment(q, h)) > 8
     ]
-    assert clear, f"no segment of the trail clear of the tool and the arrows ({n} segments)"
+    assert clear, f"no segment of the trail clear of the tool and the arrows ({len(trail)})"
     blue = max(_most(shot, q, lambda r, g, b: b - r) for q in clear)
     assert blue > 50, f"the trail is not blue: b - r at most {blue:.0f}"  # ~90; grey: ~20
-    f_mid, h_mid = ((f[0] + f[2]) / 2, (f[1] + f[3]) / 2), ((h[0] + h[2]) / 2, (h[1] + h[3]) / 2)
-    # f orange or red, h green.
-    assert _most(shot, f_mid, lambda r, g, b: np.minimum(r - g, r - b)) > 80
-    assert _most(shot, h_mid, lambda r, g, b: np.minimum(g - r, g - b)) > 60
+
+    def along(seg):  # points along a shaft, some clear of the tool's see-through pad
+        return [(seg[0] + a * (seg[2] - seg[0]), seg[1] + a * (seg[3] - seg[1])) for a in ALONG]
+
+    # The arrows' shafts in the colours sent: f orange or red, h green (paler if viser's
+    # per-point colours were sent as they are, darker if viser stopped taking them as linear).
+    f_off = min(_nearest(shot, q, c) for q in along(f) for c in (ORANGE, RED))
+    assert f_off < 40, f"f's arrow is {f_off:.0f} from orange and red"
+    h_off = min(_nearest(shot, q, GREEN) for q in along(h))
+    assert h_off < 40, f"h's arrow is {h_off:.0f} from green"
