@@ -250,30 +250,14 @@ def main() -> int:
     ap.add_argument("--viewport", default="1280x800")
     ap.add_argument("--dpr", type=float, default=0.5, help="the page's ?fixedDpr=")
     ap.add_argument("--messages", action="store_true", help="count what a tab receives instead")
-    ap.add_argument(
-        "--hide",
-        action="append",
-        type=hidden_nodes,
-        default=[],
-        metavar="NODES",
-        help="also our page (the first --repo) with these nodes not drawn (repeatable)",
-    )
-    ap.add_argument(
-        "--browser-arg",
-        action="append",
-        type=browser_flag,
-        default=[],
-        metavar="FLAG",
-        help="one more Chromium flag (repeatable), e.g. --browser-arg=--disable-frame-rate-limit",
-    )
-    ap.add_argument(
-        "--bare-extra",
-        action="append",
-        type=bare_extra,
-        default=[],
-        metavar="KIND:K",
-        help="also a bare page with K still shapes (repeatable)",
-    )
+    for flag, check, metavar, what in (
+        ("--hide", hidden_nodes, "NODES", "also our first page, these nodes not drawn"),
+        ("--browser-arg", browser_flag, "FLAG", "one more Chromium flag, e.g. "
+         "--browser-arg=--disable-frame-rate-limit"),
+        ("--bare-extra", bare_extra, "KIND:K", "also a bare page with K still shapes"),
+    ):  # fmt: skip
+        ap.add_argument(flag, action="append", type=check, default=[], metavar=metavar,
+                        help=f"{what} (repeatable)")  # fmt: skip
     args = ap.parse_args()
     repos = [p.resolve() for p in (args.repo or [Path.cwd()])]
     if args.messages:
@@ -289,8 +273,9 @@ def main() -> int:
     try:
         for name, repo in zip(names, repos, strict=True):
             children[name] = Child("ours", repo)
-        for spec in args.hide:
-            children[f"{names[0]} -{spec}"] = children[names[0]]
+        hides = {f"{names[0]} -{spec}": spec.split("+") for spec in args.hide}
+        for name in hides:  # our first page again, on the same server
+            children[name] = children[names[0]]
         children["bare"] = Child("bare", HERE.parents[1])
         for spec in args.bare_extra:
             children[f"bare+{spec}"] = Child("bare", HERE.parents[1], spec)
@@ -305,16 +290,16 @@ def main() -> int:
             for r in range(args.rounds):
                 order = list(children) if r % 2 == 0 else list(children)[::-1]
                 for name in order:
-                    hide = name.split(" -", 1)[1].split("+") if " -" in name else None
-                    results[name].append(measure(ctx, children[name], args, r, hide))
+                    results[name].append(measure(ctx, children[name], args, r, hides.get(name)))
                     d = results[name][-1]
                     print(f"round {r + 1} {name}: " + ", ".join(
                         f"{k} {d[k] * 1e3:.0f} ms" for k in MEASURES), flush=True)  # fmt: skip
             ctx.close()
         report(results, args.moves)
     finally:
-        for c in {id(c): c for c in children.values()}.values():  # (--hide shares one)
-            c.close()
+        for name, c in children.items():
+            if name not in hides:  # (a --hide page's server is its first page's)
+                c.close()
     return 0
 
 
