@@ -68,15 +68,28 @@ def _nearest(shot: np.ndarray, xy, rgb) -> float:
     return float(np.min(np.linalg.norm(patch - np.asarray(rgb, float), axis=-1)))
 
 
+def _shafts_moved(a, b) -> float:
+    """How far (px) the arrows' shafts (segments 0 and 3) moved between two reads."""
+    return max(math.dist(a[k][j : j + 2], b[k][j : j + 2]) for k in (0, 3) for j in (0, 2))
+
+
+def _screenshot(page) -> np.ndarray:
+    return np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"))
+
+
 def test_the_trail_and_the_force_arrows_show_their_colours(browser, demo):
     page, tab = open_tab(browser, demo)
     x0, y0 = node_xy(page, "/ws/tool/grab")
     s0 = tab.session.snapshot().sample
-    corner = world_xy(page, s0.px + 0.03, s0.py)
-    end = world_xy(page, s0.px + 0.03, s0.py + 0.03)
+    # A caret, up and right then down and right, to a point a little below p_d's level: the
+    # trail bends away from the arrows, which come to lie nearly level (f back towards p_d,
+    # h on towards the pointer), clear of the saturation label above the tool and of the
+    # grid line through p_d.
+    peak = world_xy(page, s0.pdx + 0.015, s0.pdy + 0.02)
+    end = world_xy(page, s0.pdx + 0.03, s0.pdy - 0.004)
     page.mouse.move(x0, y0)
     page.mouse.down()
-    for (xa, ya), (xb, yb) in (((x0, y0), corner), (corner, end)):  # an L, then held
+    for (xa, ya), (xb, yb) in (((x0, y0), peak), (peak, end)):  # then held
         for i in range(1, 16):
             page.mouse.move(xa + i / 15 * (xb - xa), ya + i / 15 * (yb - ya))
             time.sleep(0.03)
@@ -94,8 +107,7 @@ def test_the_trail_and_the_force_arrows_show_their_colours(browser, demo):
     forces = page.evaluate(SEGMENTS_XY, "/ws/forces")
     f, h = forces[0], forces[3]
     tool = node_xy(page, "/ws/tool")
-    shot = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"))
-    page.mouse.up()
+    shot = _screenshot(page)
 
     # The trail's segments clear of the tool and the arrows' shafts: blue (fading to light
     # blue), not the light grey of viser's per-point colours on a one-colour node.
@@ -106,6 +118,19 @@ def test_the_trail_and_the_force_arrows_show_their_colours(browser, demo):
     assert clear, f"no segment of the trail clear of the tool and the arrows ({len(trail)})"
     blue = max(_most(shot, q, lambda r, g, b: b - r) for q in clear)
     assert blue > 50, f"the trail is not blue: b - r at most {blue:.0f}"  # ~90; grey: ~20
+
+    # The arrows still move as the tool settles: their pixels are taken from a screenshot
+    # with the same shafts (within 1 px) before and after it.
+    def still_shot():
+        before = page.evaluate(SEGMENTS_XY, "/ws/forces")
+        shot = _screenshot(page)
+        after = page.evaluate(SEGMENTS_XY, "/ws/forces")
+        both = len(before) == len(after) == 6  # two arrows of three segments
+        return (after, shot) if both and _shafts_moved(before, after) < 1.0 else None
+
+    forces, shot = wait_for(still_shot, 30, "the arrows at rest across a screenshot")
+    page.mouse.up()
+    f, h = forces[0], forces[3]
 
     def along(seg):  # points along a shaft, some clear of the tool's see-through pad
         return [(seg[0] + a * (seg[2] - seg[0]), seg[1] + a * (seg[3] - seg[1])) for a in ALONG]
