@@ -73,6 +73,7 @@ FRAMES = """() => {
   const tick = () => { window.__frames += 1; requestAnimationFrame(tick); };
   requestAnimationFrame(tick);
 }"""
+TWO_FRAMES = "() => new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done)))"
 
 # --------------------------------------------------------------------- the browser side
 
@@ -142,7 +143,7 @@ def measure(ctx, child: Child, args, r: int, hide: list[str] | None = None) -> d
     try:
         if hide:
             page.evaluate(HIDE_DRAWING, hide)
-            time.sleep(0.3)
+            page.evaluate(TWO_FRAMES)  # drawn without them before anything is timed
         out = {}
         xy = page.evaluate(PROJECT, grab)
         step = 2.0 if r % 2 == 0 else -2.0

@@ -54,18 +54,21 @@ def _to_segment(q, seg) -> float:
     return float(np.linalg.norm(q - a - u * (b - a)))
 
 
-def _most(shot: np.ndarray, xy, score) -> float:
-    """The highest `score(r, g, b)` within 3 px of xy (a line is a few px wide)."""
+def _patch(shot: np.ndarray, xy) -> np.ndarray:
+    """The pixels within 3 px of xy (a line is a few px wide), as floats (7, 7, 3)."""
     x, y = round(xy[0]), round(xy[1])
-    patch = shot[y - 3 : y + 4, x - 3 : x + 4].astype(float)
+    return shot[y - 3 : y + 4, x - 3 : x + 4].astype(float)
+
+
+def _most(shot: np.ndarray, xy, score) -> float:
+    """The highest `score(r, g, b)` of a pixel within 3 px of xy."""
+    patch = _patch(shot, xy)
     return float(np.max(score(patch[..., 0], patch[..., 1], patch[..., 2])))
 
 
 def _nearest(shot: np.ndarray, xy, rgb) -> float:
     """The smallest distance (RGB, 0-255) to `rgb` of a pixel within 3 px of xy."""
-    x, y = round(xy[0]), round(xy[1])
-    patch = shot[y - 3 : y + 4, x - 3 : x + 4].astype(float)
-    return float(np.min(np.linalg.norm(patch - np.asarray(rgb, float), axis=-1)))
+    return float(np.min(np.linalg.norm(_patch(shot, xy) - np.asarray(rgb, float), axis=-1)))
 
 
 def _shafts_moved(a, b) -> float:

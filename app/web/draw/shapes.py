@@ -218,9 +218,18 @@ def vertex_colors(rgb) -> np.ndarray:
     per-point colours must also be made with them: the client compiles its material for
     the kind of colour it was made with, and a node made with one colour shows per-point
     colours as light grey (docs/benchmarks.md, "A note for viser")."""
-    c = np.asarray(rgb, float) / 255.0
+    return _SRGB_TO_LINEAR[np.asarray(rgb, np.uint8)]
+
+
+def _srgb_to_linear() -> np.ndarray:
+    """The 256 sRGB values' linear ones, 0-255 (the trail's colours, every other
+    refresh, are a lookup, not a power)."""
+    c = np.arange(256) / 255.0
     linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
     return np.round(255.0 * linear).astype(np.uint8)
+
+
+_SRGB_TO_LINEAR = _srgb_to_linear()
 
 
 def add_lines(sc: viser.SceneApi, name: str, points, color, width: float, **kw):

@@ -21,6 +21,7 @@ from app.web.draw.shapes import (
     ring,
     ring_segments,
     simplify,
+    vertex_colors,
 )
 from app.web.draw.trail import CHUNK_S, FadingTrail
 
@@ -125,3 +126,11 @@ def test_a_trail_redrawn_as_time_goes_strays_less_than_the_tolerance(seed):
         assert np.array_equal(path[[0, -1]], ends)
         assert _distance_to_path(window, path).max() <= CHORD_TOL * (1 + 1e-6)
         assert len(path) < len(window) / 2  # most of it simplified
+
+
+def test_vertex_colors_are_the_srgb_values_linear():
+    # sRGB 128 is 21.6 % linear; the ends stay; any shape of colours, uint8 out.
+    got = vertex_colors(np.array([[[0, 128, 255], [10, 200, 30]]]))
+    assert got.dtype == np.uint8 and got.shape == (1, 2, 3)
+    assert got.tolist() == [[[0, 55, 255], [1, 147, 3]]]
+    assert vertex_colors((30, 90, 255)).tolist() == [3, 26, 255]
