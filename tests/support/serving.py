@@ -9,6 +9,8 @@ import threading
 from collections.abc import Iterator
 from pathlib import Path
 
+from app.telemetry.viewer import free_port
+
 ROOT = str(Path(__file__).resolve().parents[2])  # the repository
 URL_LINE = "haptic-guide: open"
 
@@ -48,3 +50,24 @@ def serving(*args: str, timeout: float = 30.0) -> Iterator[tuple[subprocess.Pope
         if proc.poll() is None:
             proc.kill()
         proc.wait(15)
+
+
+@contextlib.contextmanager
+def serving_on_a_free_port(
+    *args: str, tries: int = 3
+) -> Iterator[tuple[int, subprocess.Popen, str]]:
+    """`serving("--port", N, *args)` on a port free when picked; yields (N, process,
+    URL line). Another process may take N before serve binds it (serve then says
+    "is in use" and exits 2): then another port, up to `tries`."""
+    for k in range(tries):
+        port = free_port()
+        stack = contextlib.ExitStack()
+        try:
+            proc, url = stack.enter_context(serving("--port", str(port), *args))
+        except AssertionError as exc:
+            if "is in use" in str(exc) and k + 1 < tries:
+                continue
+            raise
+        with stack:
+            yield port, proc, url
+        return

@@ -19,14 +19,13 @@ import pytest
 
 from app.cli.serve import add_parser
 from app.realtime.world_view import build_world, view_of
-from app.telemetry.viewer import free_port
 from app.web.draw.workspace import workspace_frame
 from app.web.page.results import ResultsTable
 from app.web.page.sound import beep_wav
 from app.web.server.demo import SCENES, DemoServer
 from app.web.server.page_html import HEAD
 from scenes.presets import experiment_for
-from tests.support.serving import serving
+from tests.support.serving import serving_on_a_free_port
 
 ROOT = str(Path(__file__).resolve().parents[3])
 
@@ -54,8 +53,7 @@ def test_bad_scene_or_setting_is_a_clear_error():
 
 
 def test_serve_prints_the_url_serves_the_page_and_stops_on_sigterm():
-    port = free_port()
-    with serving("--port", str(port)) as (proc, line):
+    with serving_on_a_free_port() as (port, proc, line):
         assert f"http://127.0.0.1:{port}" in line
         with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10) as r:
             assert r.status == 200 and b"<html" in r.read().lower()
