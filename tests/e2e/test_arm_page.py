@@ -14,7 +14,16 @@ import pytest
 
 from app.web.draw.workspace import Z_HAND, Z_POINTER, Z_PROXY, Z_TOOL
 from scenes.arm import PAGE_ARMS, arm_preset
-from tests.support.browser import drag, node_xy, number_box, open_tab, view, wait_for, world_xy
+from tests.support.browser import (
+    drag,
+    node_xy,
+    number_box,
+    open_tab,
+    type_number,
+    view,
+    wait_for,
+    world_xy,
+)
 from tests.support.waiting import steps_on
 
 pytestmark = pytest.mark.browser
@@ -140,19 +149,16 @@ def test_arm_panel_rejects_bad_values_and_applies_presets(browser, demo):
     page, tab = open_tab(browser, demo)
     before = tab.session.call(lambda w: w.hand.params)
     page.get_by_text("Arm parameters", exact=True).click()  # open the folder
-    mass = number_box(page, tab.page.arm_panel.gui_fields["mass"])
-    mass.wait_for(state="visible", timeout=10_000)
-    mass.fill("50")
-    mass.press("Enter")
+    fields = tab.page.arm_panel.gui_fields
+    number_box(page, fields["mass"]).wait_for(state="visible", timeout=10_000)
+    type_number(page, fields["mass"], "50")
     page.get_by_text("mass must be a number in [0.1, 20] kg", exact=False).first.wait_for(
         timeout=10_000
     )
     steps_on(tab.session, 0.1)
     assert tab.session.call(lambda w: w.hand.params) == before  # nothing changed
     # A valid value applies, and the preset selector says "custom".
-    stiffness = number_box(page, tab.page.arm_panel.gui_fields["stiffness"])
-    stiffness.fill("6.5e2")  # typed as a scientist writes it
-    stiffness.press("Enter")
+    type_number(page, fields["stiffness"], "6.5e2")  # as a scientist writes it
     wait_for(lambda: tab.session.call(lambda w: w.hand.params.stiffness) == 650.0, 10, "k_a")
     wait_for(lambda: tab.page.arm_panel.gui_preset.value == "custom", 5, "custom")
     # A preset keeps the device's grip; the feed-forward box is its own choice.

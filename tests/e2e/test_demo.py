@@ -9,7 +9,7 @@ import math
 
 import pytest
 
-from tests.support.browser import drag, node_xy, open_tab, view, wait_for, world_xy
+from tests.support.browser import drag, node_xy, open_tab, type_number, view, wait_for, world_xy
 from tests.support.waiting import steps_on
 
 pytestmark = pytest.mark.browser
@@ -44,10 +44,7 @@ def test_preset_c3_sets_h(browser, demo):
 
 def test_invalid_k_shows_an_error_and_the_session_runs_on(browser, demo):
     page, tab = open_tab(browser, demo)
-    label = page.locator(f'label[for="{tab.page.guidance.gui_params["K"].handle._impl.uuid}"]')
-    k_input = label.locator("xpath=ancestor::form[1]//input")
-    k_input.fill("-5")
-    k_input.press("Enter")
+    type_number(page, tab.page.guidance.gui_params["K"], "-5")
     page.get_by_text("K must be", exact=False).first.wait_for(timeout=10_000)
     st = steps_on(tab.session)
     assert st.error is None and not st.paused

@@ -13,7 +13,7 @@ import pytest
 
 from controllers import LAWS, load_law
 from controllers.plugins import unregister_law
-from tests.support.browser import number_box, open_tab, view, wait_for
+from tests.support.browser import number_box, open_tab, type_number, view, wait_for
 from tests.support.laws import FAIL_AFTER
 
 pytestmark = pytest.mark.browser
@@ -53,9 +53,7 @@ def test_a_students_law_from_the_menu_runs_and_a_failing_law_falls_back(browser,
         number_box(page, g.gui_params[name]).wait_for(state="hidden", timeout=10_000)
 
     # type a K: it applies, and the sample's force is the spring's
-    box = number_box(page, g.gui_params["K"])
-    box.fill("5e0")
-    box.press("Enter")
+    type_number(page, g.gui_params["K"], "5e0")
     wait_for(lambda: view(tab).setting.K == 5.0, 10, "K = 5 N/m")
     s = view(tab).setting
     assert (s.controller, s.F) == ("spring", 1.0) and s.law is LAWS["spring"]

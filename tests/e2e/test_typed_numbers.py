@@ -13,7 +13,7 @@ import pytest
 
 from app.web.page.numbers import SETTLE_S, format_number
 from app.web.page.panels.arm import ARM_FIELDS
-from tests.support.browser import number_box, open_tab, view, wait_for
+from tests.support.browser import GUI_GAP_MS, number_box, open_tab, type_number, view, wait_for
 
 pytestmark = pytest.mark.browser
 
@@ -49,10 +49,7 @@ def _fields(tab):
 
 def _type_everywhere(page, fields, text):
     for field, *_ in fields:
-        box = number_box(page, field)
-        box.fill(text)
-        box.press("Enter")
-        page.wait_for_timeout(120)  # viser's client drops a message followed within 50 ms
+        type_number(page, field, text)
 
 
 def _check(page, fields, text, meant):
@@ -104,6 +101,7 @@ def test_f_tau_on_the_five_bar_and_typing_that_settles_without_enter(browser, de
         field.error = None
     # no Enter: the text is applied once typing has settled (1.5 s), not before
     box = number_box(page, field)
+    page.wait_for_timeout(GUI_GAP_MS)  # clear of viser's GUI throttle (type_number)
     typed = time.monotonic()
     box.fill("7e0")
     wait_for(lambda: view(tab).setting.F_tau == 7.0, 10, "F_tau = 7 after settling")

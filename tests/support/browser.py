@@ -85,6 +85,24 @@ def number_box(page, field):
     return label.locator("xpath=ancestor::form[1]//input")
 
 
+# viser's client sends every GUI message through one 50 ms throttle that keeps only the
+# latest message of any kind, so a message followed within 50 ms by another never goes
+# (text typed, then the form's "dirty" note, drop it). A person never types that soon
+# after a click; a test must not either.
+GUI_GAP_MS = 120
+
+
+def type_number(page, field, text: str, enter: bool = True):
+    """Type `text` into the box of NumberField `field` (then Enter), clear of viser's
+    GUI throttle after the page's last GUI message; returns the box."""
+    box = number_box(page, field)
+    page.wait_for_timeout(GUI_GAP_MS)  # not a wait for an outcome: the throttle's gap
+    box.fill(text)
+    if enter:
+        box.press("Enter")
+    return box
+
+
 def drag(page, start, end, steps: int = 20, step_s: float = 0.04, hold: float = 0.0) -> None:
     """Press at `start`, move to `end` in `steps` (viser sends ~20 Hz), release."""
     (x0, y0), (x1, y1) = start, end
